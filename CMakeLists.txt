@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(eddy VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
+
+option(EDDY_NATIVE_V3 "Compile for x86-64-v3 (AVX2/FMA); off keeps the binaries portable" OFF)
+option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(EDDY_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(EDDY_BUILD_DEMO "Build the GLFW + ImGui demo" ON)
+set(EDDY_SANITIZE "" CACHE STRING "Sanitizers to enable: address,undefined or thread")
+
+add_compile_options(-Wall -Wextra)
+if(EDDY_NATIVE_V3)
+  add_compile_options(-march=x86-64-v3)
+endif()
+if(EDDY_SANITIZE)
+  add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${EDDY_SANITIZE})
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(TBB 2021.8 REQUIRED CONFIG)
+find_package(glm REQUIRED CONFIG)
+find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+# Where the CLI and tests find shaders, scenes and reference images when run from the build tree.
+set(EDDY_ASSET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/assets")
+
+add_subdirectory(engine)
+add_subdirectory(sim)
+add_subdirectory(render)
+add_subdirectory(apps)
+
+if(EDDY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,33 @@
+// What the renderer may see of a simulated frame: read-only views, no simulation types.
+// The World fills one after each step; the pointers stay valid until the World's next step.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include <glm/vec3.hpp>
+
+#include "engine/uniform_grid.h"
+
+namespace eddy {
+
+struct Camera {
+  glm::vec3 eye{0.0f, 0.6f, 3.0f};
+  glm::vec3 target{0.0f, 0.0f, 0.0f};
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  float fovYDegrees = 45.0f;
+};
+
+struct FrameView {
+  const UniformGrid<float>* sdf = nullptr;      // signed distance to the liquid surface, negative inside
+  const UniformGrid<float>* density = nullptr;  // splatted density excess (for debug views)
+  bool hasSurface = false;                      // false: the SDF is a finite placeholder with no zero crossing
+  float sdfMaxDistance = 0.0f;                  // the SDF's clamp: values lie in [-max, max]; 0 = unbounded
+  std::span<const glm::vec3> vortonPositions;
+  std::span<const float> vortonVorticity;       // |omega| per vorton
+  std::span<const glm::vec3> tracerPositions;
+  std::int64_t step = 0;
+  double time = 0.0;
+};
+
+}  // namespace eddy

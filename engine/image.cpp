@@ -1,0 +1,38 @@
+#include "engine/image.h"
+
+#include <algorithm>
+
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+#include "engine/error.h"
+
+namespace eddy {
+
+void Image::flipVertically() {
+  const std::size_t row = std::size_t(width) * 4;
+  for (int y = 0; y < height / 2; ++y) {
+    std::swap_ranges(rgba.begin() + std::ptrdiff_t(row * std::size_t(y)),
+                     rgba.begin() + std::ptrdiff_t(row * std::size_t(y + 1)),
+                     rgba.begin() + std::ptrdiff_t(row * std::size_t(height - 1 - y)));
+  }
+}
+
+void writePng(const std::string& path, const Image& image) {
+  if (image.width <= 0 || image.height <= 0) throw InputError(describe(path, "", "cannot write an empty image"));
+  if (!stbi_write_png(path.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4)) {
+    throw InputError(describe(path, "", "cannot write PNG (is the folder writable?)"));
+  }
+}
+
+Image readPng(const std::string& path) {
+  int w = 0, h = 0, channels = 0;
+  unsigned char* data = stbi_load(path.c_str(), &w, &h, &channels, 4);
+  if (!data) throw InputError(describe(path, "", std::string("cannot read PNG: ") + stbi_failure_reason()));
+  Image img(w, h);
+  std::copy(data, data + std::size_t(w) * std::size_t(h) * 4, img.rgba.begin());
+  stbi_image_free(data);
+  return img;
+}
+
+}  // namespace eddy

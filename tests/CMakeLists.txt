@@ -1,0 +1,22 @@
+find_package(GTest 1.12 REQUIRED)
+include(GoogleTest)
+
+# eddy_add_test(NAME SOURCES... LIBS ...): one GoogleTest executable, each TEST discovered by ctest.
+function(eddy_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE EDDY_ASSET_DIR="${EDDY_ASSET_DIR}"
+                                             EDDY_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30
+                       PROPERTIES ENVIRONMENT "LP_NUM_THREADS=2" TIMEOUT 300)
+endfunction()
+
+add_subdirectory(engine)
+add_subdirectory(sim)
+add_subdirectory(surface)
+add_subdirectory(render)
+add_subdirectory(apps)
+if(EDDY_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

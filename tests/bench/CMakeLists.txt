@@ -1,0 +1,11 @@
+find_package(benchmark 1.7 REQUIRED CONFIG)
+# eddy_add_bench(NAME SOURCES... LIBS ...): a Google Benchmark program (not run by ctest).
+function(eddy_add_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE EDDY_ASSET_DIR="${EDDY_ASSET_DIR}")
+endfunction()
+include(${CMAKE_CURRENT_SOURCE_DIR}/surface.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/render.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/sim.cmake OPTIONAL)
