@@ -1,0 +1,132 @@
+#include "sim/emitters.h"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "engine/scene.h"
+
+namespace eddy {
+namespace {
+
+constexpr int kMaxEmitterVortons = 2'000'000;
+
+// Two unit vectors completing axis to a right-handed frame (e1 x e2 = axis).
+void basis(const glm::vec3& axis, glm::vec3& e1, glm::vec3& e2) {
+  const glm::vec3 helper = std::abs(axis.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+  e1 = glm::normalize(glm::cross(helper, axis));
+  e2 = glm::cross(axis, e1);
+}
+
+}  // namespace
+
+void emit(const VortexRing& ring, Vortons& out) {
+  const glm::vec3 axis = glm::normalize(ring.axis);
+  glm::vec3 e1, e2;
+  basis(axis, e1, e2);
+  const double R = ring.ringRadius, a = ring.coreRadius;
+  const double cutoff = 2.0 * a;
+  // Lattice spacing d so that (2 pi R / d) rings of (pi cutoff^2 / d^2) points make about N vortons.
+  const double d = std::cbrt(2.0 * std::numbers::pi * R * std::numbers::pi * cutoff * cutoff / ring.vortons);
+  const int nPhi = std::max(8, int(std::lround(2.0 * std::numbers::pi * R / d)));
+  const int half = std::max(1, int(std::ceil(cutoff / d)));
+  // Cross-section samples (u along the ring's radial direction, v along the axis) and their weights.
+  struct Sample {
+    double u, v, w;
+  };
+  std::vector<Sample> section;
+  double sum = 0.0;
+  for (int iu = -half; iu <= half; ++iu) {
+    for (int iv = -half; iv <= half; ++iv) {
+      const double u = iu * d, v = iv * d, s2 = u * u + v * v;
+      if (s2 > cutoff * cutoff) continue;
+      const double w = std::exp(-s2 / (a * a));
+      section.push_back({u, v, w});
+      sum += w;
+    }
+  }
+  const double dPhi = 2.0 * std::numbers::pi / nPhi;
+  for (int k = 0; k < nPhi; ++k) {
+    const double phi = k * dPhi;
+    const glm::vec3 radial = float(std::cos(phi)) * e1 + float(std::sin(phi)) * e2;
+    const glm::vec3 tangent = glm::cross(axis, radial);  // with axis, makes the ring move along +axis
+    for (const Sample& s : section) {
+      // Cross-section circulation sum(omega dA) = Gamma exactly: omega dA = Gamma * w / sum.
+      const double dA = d * d;
+      const double omega = ring.circulation * s.w / (sum * dA);
+      const double arc = (R + s.u) * dPhi;  // the volume element of a torus grows with the distance from the axis
+      const glm::vec3 x = ring.center + float(R + s.u) * radial + float(s.v) * axis;
+      out.add(x, float(omega) * tangent, float(d), float(dA * arc), ring.densityExcess);
+    }
+  }
+}
+
+void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed) {
+  const double h = ball.spacing;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> offset(-ball.jitter, ball.jitter);
+  const int n = int(std::ceil(ball.radius / h));
+  for (int k = -n; k <= n; ++k) {
+    for (int j = -n; j <= n; ++j) {
+      for (int i = -n; i <= n; ++i) {
+        const glm::vec3 lattice = float(h) * glm::vec3(float(i), float(j), float(k));
+        if (glm::length(lattice) > ball.radius) continue;
+        const glm::vec3 jit = ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng)) : glm::vec3(0.0f);
+        out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(h * h * h), ball.densityExcess);
+      }
+    }
+  }
+}
+
+float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out, std::uint64_t seed) {
+  float maxExcess = 0.0f;
+  for (std::size_t n = 0; n < emitters.size(); ++n) {
+    const std::string prefix = "emitters[" + std::to_string(n) + "]";
+    FieldReader r(emitters[n], file, prefix);
+    const std::string type = r.text("type", {"vortex_ring", "density_ball"});
+    if (type == "vortex_ring") {
+      VortexRing v;
+      v.center = r.vec3("center", -1e3, 1e3, std::nullopt, "m");
+      const glm::vec3 axis = r.vec3("axis", -1.0, 1.0, v.axis);
+      if (glm::length(axis) < 1e-6f) throw InputError(describe(file, prefix + ".axis", "must not be zero"));
+      v.axis = axis;
+      v.ringRadius = float(r.number("ring_radius", 1e-4, 1e3, std::nullopt, "m"));
+      v.coreRadius = float(r.number("core_radius", 1e-5, 1e3, std::nullopt, "m"));
+      if (v.coreRadius > 0.5f * v.ringRadius) {
+        throw InputError(describe(file, prefix + ".core_radius",
+                                  "must be at most half of ring_radius (" + std::to_string(v.ringRadius) + ")"));
+      }
+      v.circulation = float(r.number("circulation", -1e4, 1e4, std::nullopt, "m^2/s"));
+      v.vortons = r.integer("vortons", 16, kMaxEmitterVortons, v.vortons);
+      v.densityExcess = float(r.number("density_excess", -1e4, 1e4, 0.0, "kg/m^3"));
+      r.finish();
+      emit(v, out);
+      maxExcess = std::max(maxExcess, std::abs(v.densityExcess));
+    } else {
+      DensityBall b;
+      b.center = r.vec3("center", -1e3, 1e3, std::nullopt, "m");
+      b.radius = float(r.number("radius", 1e-4, 1e3, std::nullopt, "m"));
+      b.densityExcess = float(r.number("density_excess", -1e4, 1e4, std::nullopt, "kg/m^3"));
+      b.spacing = float(r.number("spacing", 1e-5, 1e3, std::nullopt, "m"));
+      b.jitter = float(r.number("jitter", 0.0, 0.5, 0.0));
+      r.finish();
+      const double count = 4.19 * std::pow(b.radius / b.spacing, 3.0);
+      if (count > kMaxEmitterVortons) {
+        throw InputError(describe(file, prefix + ".spacing",
+                                  "would make about " + std::to_string(std::llround(count)) +
+                                      " vortons (at most " + std::to_string(kMaxEmitterVortons) +
+                                      "); increase spacing to at least " +
+                                      std::to_string(b.radius * std::cbrt(4.19 / kMaxEmitterVortons))));
+      }
+      emit(b, out, seed + n);
+      maxExcess = std::max(maxExcess, std::abs(b.densityExcess));
+    }
+  }
+  return maxExcess;
+}
+
+}  // namespace eddy

@@ -1,0 +1,39 @@
+// Vortons: particles carrying vorticity and scalars, stored as structure-of-arrays so hot loops stream one
+// field at a time. A vorton j stands for a blob of volume volume[j] and core radius radius[j] (the kernel's
+// regularization length) with vorticity vorticity[j] (1/s); its "strength" is vorticity * volume (m^3/s).
+// densityExcess is density above ambient (kg/m^3); temperature and fuel are carried for later stages.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace eddy {
+
+struct Vortons {
+  std::vector<glm::vec3> position;   // m
+  std::vector<glm::vec3> vorticity;  // 1/s
+  std::vector<float> radius;         // m, core radius
+  std::vector<float> volume;         // m^3
+  std::vector<float> densityExcess;  // kg/m^3 above ambient
+  std::vector<float> temperature;    // K above ambient (carried; no heat transfer yet)
+  std::vector<float> fuel;           // fraction (carried; no combustion yet)
+
+  std::size_t size() const { return position.size(); }
+  bool empty() const { return position.empty(); }
+  void reserve(std::size_t n);
+  void clear();
+  // Appends one vorton; scalars default to zero.
+  void add(const glm::vec3& x, const glm::vec3& omega, float radius, float volume, float densityExcess = 0.0f);
+};
+
+// Passive tracers: positions only (and an age), advected by the flow.
+struct Tracers {
+  std::vector<glm::vec3> position;
+  std::vector<float> age;
+  std::size_t size() const { return position.size(); }
+};
+
+}  // namespace eddy

@@ -1,0 +1,297 @@
+#include "sim/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/geometric.hpp>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+#include "sim/dynamics/vorticity_rate.h"
+#include "sim/emitters.h"
+
+namespace eddy {
+
+struct World::Settings {
+  double dt, cfl;
+  std::string solver;
+  VorticitySettings vorticity;
+  float kernelScale;
+  bool fixedGrid;
+  GridFit fit;
+  glm::vec3 gridMin, gridMax;
+  SurfaceSettings surface;
+};
+
+World::World() { declareParameters(params_); }
+World::~World() = default;
+
+void World::declareParameters(ParameterSet& p) {
+  p.declareReal("time.dt", 0.01, 1e-5, 1.0, "s", "Largest time step; the CFL cap may take a smaller one.");
+  p.declareReal("time.cfl", 0.5, 0.01, 5.0, "",
+                "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u|.");
+  p.declareChoice("velocity.solver", "direct", velocitySolverNames(),
+                  "How velocity is computed from vorticity (direct: O(N^2) Biot-Savart, Rosenhead-Moore core).");
+  p.declareBool("vorticity.stretching", true, "Vortex stretching and tilting (omega . grad) u at the physical rate.");
+  p.declareReal("vorticity.baroclinic", 1.0, 0.0, 100.0, "",
+                "Scale of baroclinic generation (grad rho x g) / rho0; 1 is physical, 0 turns buoyancy off.");
+  p.declareVec3("fluid.gravity", glm::vec3(0.0f, -9.81f, 0.0f), -1000.0, 1000.0, "m/s^2", "Gravitational acceleration.");
+  p.declareReal("fluid.ambient_density", 1000.0, 1e-3, 1e5, "kg/m^3",
+                "Density of the ambient fluid (rho0 of the Boussinesq approximation).");
+  p.declareReal("splat.kernel_scale", 2.0, 0.5, 8.0, "",
+                "Support radius of a vorton's density splat, in multiples of its core radius.");
+  p.declareChoice("grid.mode", "fit", {"fit", "fixed"},
+                  "fit: the density grid follows the vortons each step; fixed: grid.min to grid.max.");
+  p.declareReal("grid.spacing", 0.02, 1e-4, 10.0, "m", "Cell size of the density and signed-distance grids.");
+  p.declareInt("grid.padding", 4, 0, 256, "cells", "Empty cells kept around the vortons' splat support (fit mode).");
+  p.declareInt("grid.max_points", 32 << 20, 8, std::int64_t(1) << 30, "points",
+               "Largest grid allowed (memory guard: each point costs about 16 bytes).");
+  p.declareVec3("grid.min", glm::vec3(-1.0f), -1e4, 1e4, "m", "Lower corner of the fixed grid.");
+  p.declareVec3("grid.max", glm::vec3(1.0f), -1e4, 1e4, "m", "Upper corner of the fixed grid.");
+  p.declareReal("surface.threshold", 0.5, -1e6, 1e6, "kg/m^3",
+                "Density excess on the liquid surface; defaults to half the largest emitted density excess.");
+  p.declareChoice("surface.inside", "dense", {"dense", "light"},
+                  "Which side of the threshold is liquid: dense (a drop) or light (a bubble).");
+  p.declareReal("surface.max_distance", 0.0, 0.0, 1e6, "m",
+                "Clamp of the signed distance field (a narrow band); 0 means unbounded.");
+  p.declareReal("surface.tolerance", 1e-4, 1e-7, 1.0, "cells", "Eikonal convergence tolerance, in cell widths.");
+  p.declareInt("surface.max_iterations", 64, 1, 10000, "", "Cap on rounds of 8 fast sweeps.");
+  const auto strategies = LiquidSurface::strategies();
+  p.declareChoice("surface.strategy", strategies.front(), strategies, "Parallel strategy of the Eikonal fill.");
+}
+
+World::Settings World::readSettings() const {
+  Settings s;
+  const ParameterSet& p = params_;
+  s.dt = p.real("time.dt");
+  s.cfl = p.real("time.cfl");
+  s.solver = p.choice("velocity.solver");
+  s.vorticity.stretching = p.flag("vorticity.stretching");
+  s.vorticity.baroclinicScale = float(p.real("vorticity.baroclinic"));
+  s.vorticity.gravity = p.vec3("fluid.gravity");
+  s.vorticity.ambientDensity = float(p.real("fluid.ambient_density"));
+  s.kernelScale = float(p.real("splat.kernel_scale"));
+  s.fixedGrid = p.choice("grid.mode") == "fixed";
+  s.fit.spacing = float(p.real("grid.spacing"));
+  s.fit.paddingCells = int(p.integer("grid.padding"));
+  s.fit.maxPoints = std::size_t(p.integer("grid.max_points"));
+  s.gridMin = p.vec3("grid.min");
+  s.gridMax = p.vec3("grid.max");
+  s.surface.threshold = float(p.real("surface.threshold"));
+  s.surface.liquidIsDense = p.choice("surface.inside") == "dense";
+  const double maxDistance = p.real("surface.max_distance");
+  s.surface.maxDistance = maxDistance > 0 ? float(maxDistance) : std::numeric_limits<float>::infinity();
+  s.surface.tolerance = float(p.real("surface.tolerance"));
+  s.surface.maxIterations = int(p.integer("surface.max_iterations"));
+  s.surface.strategy = p.choice("surface.strategy");
+  return s;
+}
+
+void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std::string> overrides) {
+  params_.resetToDefaults();
+  params_.setAll(scene.parameters, scene.path, "parameters");
+  for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
+  Vortons v;
+  const float maxExcess = emitScene(scene.emitters, scene.path, v, seed);
+  if (maxExcess > 0.0f) params_.setDefault("surface.threshold", 0.5 * maxExcess);
+  const glm::vec3 lo = params_.vec3("grid.min"), hi = params_.vec3("grid.max");
+  if (params_.choice("grid.mode") == "fixed" && !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) {
+    throw InputError(describe(scene.path, "parameters.grid.max", "must exceed grid.min in every component"));
+  }
+  initial_ = v;
+  setVortons(std::move(v));
+}
+
+void World::setVortons(Vortons v) {
+  vortons_ = std::move(v);
+  stats_ = StepStats{};
+  profiler_.clear();
+  rebuildState();
+}
+
+void World::reset() { setVortons(initial_); }
+
+void World::rebuildState() {
+  profiler_.beginFrame();
+  const Settings s = readSettings();
+  updateSurface(s);
+  computeVelocity(s, vortons_);
+  updateDiagnostics(s);
+}
+
+void World::checkFinite(std::span<const glm::vec3> values, const char* stage) const {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const glm::vec3& v = values[i];
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+      throw NonFiniteError("simulation went non-finite in stage '" + std::string(stage) + "' at step " +
+                           std::to_string(stats_.step) + " (vorton " + std::to_string(i) +
+                           "); try a smaller time.dt or time.cfl");
+    }
+  }
+}
+
+void World::computeVelocity(const Settings& s, const Vortons& at) {
+  auto scope = profiler_.scope("velocity");
+  if (!solver_ || solverName_ != s.solver) {
+    solver_ = makeVelocitySolver(s.solver);
+    solverName_ = s.solver;
+  }
+  const bool mid = &at == &midpoint_;
+  auto& u = mid ? velocityMid_ : velocity_;
+  auto& g = mid ? gradientMid_ : gradient_;
+  u.resize(at.size());
+  g.resize(at.size());
+  solver_->computeVelocity(at, at.position, u, g);
+  checkFinite(u, "velocity");
+}
+
+void World::updateSurface(const Settings& s) {
+  {
+    auto scope = profiler_.scope("splat");
+    GridGeometry g;
+    if (s.fixedGrid) {
+      g.spacing = s.fit.spacing;
+      g.origin = s.gridMin;
+      std::size_t count = 1;
+      int dims[3];
+      for (int a = 0; a < 3; ++a) {
+        dims[a] = int(std::floor((s.gridMax[a] - s.gridMin[a]) / s.fit.spacing)) + 1;
+        count *= std::size_t(dims[a]);
+      }
+      if (count > s.fit.maxPoints) {
+        throw InputError(describe("", "grid.spacing",
+                                  "the fixed grid would need " + std::to_string(count) +
+                                      " points, more than grid.max_points = " + std::to_string(s.fit.maxPoints)));
+      }
+      g.shape = {dims[0], dims[1], dims[2]};
+    } else {
+      g = fitGrid(vortons_, s.kernelScale, s.fit);
+    }
+    if (!(density_.geometry() == g)) density_.reshape(g);
+    splatter_.splat(vortons_, s.kernelScale, density_);
+  }
+  const SurfaceStats st = surface_.compute(density_, s.surface, sdf_);
+  profiler_.add(profiler_.stage("identify"), st.identifyMs);
+  profiler_.add(profiler_.stage("eikonal"), st.fillMs);
+  stats_.surface = st;
+  stats_.gridShape = density_.shape();
+}
+
+void World::updateDiagnostics(const Settings& s) {
+  auto scope = profiler_.scope("diagnostics");
+  stats_.diagnostics = computeDiagnostics(vortons_, velocity_, s.vorticity.ambientDensity);
+  stats_.liquidVolume = liquidVolume(sdf_);
+  const float h = density_.spacing();
+  double mass = 0.0;
+  for (float d : density_.values()) mass += d;
+  stats_.gridMass = mass * double(h) * double(h) * double(h);
+  omegaMagnitude_.resize(vortons_.size());
+  for (std::size_t i = 0; i < vortons_.size(); ++i) omegaMagnitude_[i] = glm::length(vortons_.vorticity[i]);
+}
+
+void World::step() {
+  profiler_.beginFrame();
+  const Settings s = readSettings();
+  const std::size_t n = vortons_.size();
+  if (solverName_ != s.solver || velocity_.size() != n) computeVelocity(s, vortons_);
+
+  // CFL cap from the velocity and its gradient at the start of the step.
+  double dt = s.dt;
+  {
+    float maxU = 0.0f, maxG = 0.0f, minR = std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      maxU = std::max(maxU, glm::length(velocity_[i]));
+      const glm::mat3& g = gradient_[i];
+      maxG = std::max(maxG, std::sqrt(glm::dot(g[0], g[0]) + glm::dot(g[1], g[1]) + glm::dot(g[2], g[2])));
+      minR = std::min(minR, vortons_.radius[i]);
+    }
+    if (maxU > 0.0f) dt = std::min(dt, s.cfl * double(minR) / double(maxU));
+    if (maxG > 0.0f) dt = std::min(dt, s.cfl / double(maxG));
+  }
+
+  rate_.resize(n);
+  rateMid_.resize(n);
+  {
+    auto scope = profiler_.scope("vorticity");
+    vorticityRate(vortons_.position, vortons_.vorticity, gradient_, density_, s.vorticity, rate_);
+    checkFinite(rate_, "vorticity");
+  }
+  {
+    auto scope = profiler_.scope("advect");
+    midpoint_ = vortons_;  // copies radius/volume/scalars too: the midpoint sources are a full vorton set
+    const float half = float(0.5 * dt);
+    parallel::forEach(0, n, [&](std::size_t i) {
+      midpoint_.position[i] += half * velocity_[i];
+      midpoint_.vorticity[i] += half * rate_[i];
+    }, 1024);
+  }
+  computeVelocity(s, midpoint_);
+  {
+    auto scope = profiler_.scope("vorticity");
+    vorticityRate(midpoint_.position, midpoint_.vorticity, gradientMid_, density_, s.vorticity, rateMid_);
+    checkFinite(rateMid_, "vorticity");
+  }
+  {
+    auto scope = profiler_.scope("advect");
+    const float full = float(dt);
+    parallel::forEach(0, n, [&](std::size_t i) {
+      vortons_.position[i] += full * velocityMid_[i];
+      vortons_.vorticity[i] += full * rateMid_[i];
+    }, 1024);
+    checkFinite(vortons_.position, "advect");
+    checkFinite(vortons_.vorticity, "advect");
+  }
+  stats_.step += 1;
+  stats_.time += dt;
+  stats_.dt = dt;
+  updateSurface(s);
+  computeVelocity(s, vortons_);
+  updateDiagnostics(s);
+}
+
+namespace {
+nlohmann::json vec(const glm::vec3& v) { return {v.x, v.y, v.z}; }
+}  // namespace
+
+nlohmann::json World::statsJson() const {
+  const Diagnostics& d = stats_.diagnostics;
+  nlohmann::json j;
+  j["step"] = stats_.step;
+  j["time"] = stats_.time;
+  j["dt"] = stats_.dt;
+  j["vortons"] = vortons_.size();
+  j["tracers"] = 0;
+  j["stage_ms"] = profiler_.currentFrameJson();
+  j["total_vorticity"] = vec(d.totalVorticity);
+  j["linear_impulse"] = vec(d.linearImpulse);
+  j["angular_impulse"] = vec(d.angularImpulse);
+  j["kinetic_energy"] = d.kineticEnergy;
+  j["enstrophy"] = d.enstrophy;
+  j["max_vorticity"] = d.maxVorticity;
+  j["centroid"] = vec(d.centroid);
+  j["liquid_volume"] = stats_.liquidVolume;
+  j["sdf_ms"] = stats_.surface.identifyMs + stats_.surface.fillMs;
+  j["mass"] = d.mass;
+  j["grid_mass"] = stats_.gridMass;
+  j["has_surface"] = stats_.surface.hasSurface;
+  j["eikonal_iterations"] = stats_.surface.iterations;
+  j["grid"] = {stats_.gridShape.nx, stats_.gridShape.ny, stats_.gridShape.nz};
+  return j;
+}
+
+FrameView World::frameView() const {
+  FrameView f;
+  f.sdf = &sdf_;
+  f.density = &density_;
+  f.hasSurface = stats_.surface.hasSurface;
+  const double maxDistance = params_.real("surface.max_distance");
+  f.sdfMaxDistance = maxDistance > 0 ? float(maxDistance) : 0.0f;
+  f.vortonPositions = vortons_.position;
+  f.vortonVorticity = omegaMagnitude_;
+  f.step = stats_.step;
+  f.time = stats_.time;
+  return f;
+}
+
+}  // namespace eddy

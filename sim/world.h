@@ -1,0 +1,98 @@
+// World: the vortons, the per-frame grids and the stages of one step, run in order and timed.
+//
+// One step (RK2 midpoint, "first same as last": the velocity at the end of a step is the next step's first
+// stage, so a step costs two velocity evaluations):
+//   velocity (u, grad u at x_n, cached) -> vorticity rate -> midpoint -> velocity at the midpoint ->
+//   vorticity rate -> advect -> splat density at x_{n+1} -> identify + eikonal (SDF) -> velocity at x_{n+1}
+//   -> diagnostics.
+// The baroclinic term at both RK2 stages samples the density grid splatted at x_n.
+// Every stage is recorded in the Profiler; a non-finite value stops the step with NonFiniteError naming the
+// stage and step. Parameters are read at the start of every step, so edits take effect on the next one.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/mat3x3.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/frame_view.h"
+#include "engine/parameters.h"
+#include "engine/profiler.h"
+#include "engine/scene.h"
+#include "engine/uniform_grid.h"
+#include "sim/density_splat.h"
+#include "sim/diagnostics.h"
+#include "sim/surface/liquid_surface.h"
+#include "sim/velocity/velocity_solver.h"
+#include "sim/vortons.h"
+
+namespace eddy {
+
+struct StepStats {
+  std::int64_t step = 0;
+  double time = 0.0;  // s
+  double dt = 0.0;    // s, the step just taken (after the CFL cap)
+  Diagnostics diagnostics;
+  double liquidVolume = 0.0;  // m^3
+  double gridMass = 0.0;      // kg, sum of the density grid times cell volume
+  SurfaceStats surface;
+  GridShape gridShape;
+};
+
+class World {
+ public:
+  World();
+  ~World();
+
+  // Declares every simulation parameter (name, range, unit, description) into `p`.
+  static void declareParameters(ParameterSet& p);
+
+  ParameterSet& parameters() { return params_; }
+  const ParameterSet& parameters() const { return params_; }
+
+  // Applies the scene's parameters and emitters (throws InputError naming the file and field), then builds
+  // the step-0 state: density grid, SDF, velocity and diagnostics. `overrides` are "key=value" assignments
+  // (the CLI's --set) applied after the scene's own parameters. `seed` drives any randomized emitter.
+  void load(const SceneFile& scene, std::uint64_t seed = 1, std::span<const std::string> overrides = {});
+  // Replaces the vortons (tests, embedding) and rebuilds the step-0 state.
+  void setVortons(Vortons v);
+  void reset();  // back to the vortons as loaded
+
+  void step();
+
+  const Vortons& vortons() const { return vortons_; }
+  std::span<const glm::vec3> velocity() const { return velocity_; }
+  const UniformGrid<float>& density() const { return density_; }
+  const UniformGrid<float>& sdf() const { return sdf_; }
+  const StepStats& stats() const { return stats_; }
+  nlohmann::json statsJson() const;  // one stats.jsonl line
+  Profiler& profiler() { return profiler_; }
+  FrameView frameView() const;
+
+ private:
+  struct Settings;
+  Settings readSettings() const;
+  void rebuildState();
+  void computeVelocity(const Settings& s, const Vortons& at);
+  void updateSurface(const Settings& s);
+  void updateDiagnostics(const Settings& s);
+  void checkFinite(std::span<const glm::vec3> values, const char* stage) const;
+
+  ParameterSet params_;
+  Profiler profiler_;
+  Vortons initial_, vortons_, midpoint_;
+  std::vector<glm::vec3> velocity_, velocityMid_, rate_, rateMid_;
+  std::vector<glm::mat3> gradient_, gradientMid_;
+  std::vector<float> omegaMagnitude_;
+  std::unique_ptr<VelocitySolver> solver_;
+  std::string solverName_;
+  DensitySplatter splatter_;
+  UniformGrid<float> density_, sdf_;
+  LiquidSurface surface_;
+  StepStats stats_;
+};
+
+}  // namespace eddy
