@@ -1,5 +1,6 @@
 #include "sim/emitters.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -69,14 +70,20 @@ void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed) {
   const double h = ball.spacing;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> offset(-ball.jitter, ball.jitter);
-  const int n = int(std::ceil(ball.radius / h));
+  // Lattice points within half a spacing of the sphere get the fraction of their cell that lies inside
+  // (a linear ramp across the cell) as their volume, so the splatted density's iso-surface is the smooth
+  // sphere rather than the staircase of whole lattice cells.
+  const int n = int(std::ceil(ball.radius / h + 0.5));
   for (int k = -n; k <= n; ++k) {
     for (int j = -n; j <= n; ++j) {
       for (int i = -n; i <= n; ++i) {
         const glm::vec3 lattice = float(h) * glm::vec3(float(i), float(j), float(k));
-        if (glm::length(lattice) > ball.radius) continue;
-        const glm::vec3 jit = ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng)) : glm::vec3(0.0f);
-        out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(h * h * h), ball.densityExcess);
+        const double fraction = std::clamp(0.5 + (ball.radius - glm::length(lattice)) / h, 0.0, 1.0);
+        if (fraction <= 0.0) continue;
+        const glm::vec3 jit =
+            ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng)) : glm::vec3(0.0f);
+        out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(fraction * h * h * h),
+                ball.densityExcess);
       }
     }
   }

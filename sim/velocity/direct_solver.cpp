@@ -13,35 +13,61 @@ struct Packed {
   std::size_t n;
 };
 
+// Runtime dispatch: an AVX2/FMA clone where the CPU has it, SSE2 otherwise; the default build stays portable.
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define EDDY_KERNEL_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define EDDY_KERNEL_CLONES
+#endif
+
 // Velocity only. The loop has no branches and no calls but sqrt, so GCC vectorizes it (-fopenmp-simd).
-inline glm::vec3 velocityAt(const Packed& p, const glm::vec3& at) {
+EDDY_KERNEL_CLONES glm::vec3 velocityAt(const Packed& p, const glm::vec3& at) {
+  // Locals: GCC does not vectorize loops that load struct members (glm components, Packed's pointers).
+  const float ax = at.x, ay = at.y, az = at.z;
+  const float* __restrict px = p.x;
+  const float* __restrict py = p.y;
+  const float* __restrict pz = p.z;
+  const float* __restrict psx = p.sx;
+  const float* __restrict psy = p.sy;
+  const float* __restrict psz = p.sz;
+  const float* __restrict pd2 = p.d2;
+  const std::size_t n = p.n;
   float ux = 0, uy = 0, uz = 0;
 #pragma omp simd reduction(+ : ux, uy, uz)
-  for (std::size_t j = 0; j < p.n; ++j) {
-    const float rx = at.x - p.x[j], ry = at.y - p.y[j], rz = at.z - p.z[j];
-    const float q = rx * rx + ry * ry + rz * rz + p.d2[j];
+  for (std::size_t j = 0; j < n; ++j) {
+    const float rx = ax - px[j], ry = ay - py[j], rz = az - pz[j];
+    const float q = rx * rx + ry * ry + rz * rz + pd2[j];
     const float inv = 1.0f / std::sqrt(q);
     const float k = inv * inv * inv;
-    ux += (p.sy[j] * rz - p.sz[j] * ry) * k;
-    uy += (p.sz[j] * rx - p.sx[j] * rz) * k;
-    uz += (p.sx[j] * ry - p.sy[j] * rx) * k;
+    ux += (psy[j] * rz - psz[j] * ry) * k;
+    uy += (psz[j] * rx - psx[j] * rz) * k;
+    uz += (psx[j] * ry - psy[j] * rx) * k;
   }
   return {ux, uy, uz};
 }
 
 // Velocity and gradient: column b of the gradient is (s x e_b) K + (s x r) r_b L with K = q^(-3/2),
 // L = -3 K / q, q = |r|^2 + delta^2.
-inline glm::vec3 velocityGradientAt(const Packed& p, const glm::vec3& at, glm::mat3& g) {
+EDDY_KERNEL_CLONES glm::vec3 velocityGradientAt(const Packed& p, const glm::vec3& at, glm::mat3& g) {
+  const float ax = at.x, ay = at.y, az = at.z;
+  const float* __restrict px = p.x;
+  const float* __restrict py = p.y;
+  const float* __restrict pz = p.z;
+  const float* __restrict psx = p.sx;
+  const float* __restrict psy = p.sy;
+  const float* __restrict psz = p.sz;
+  const float* __restrict pd2 = p.d2;
+  const std::size_t n = p.n;
   float ux = 0, uy = 0, uz = 0;
   float gxx = 0, gxy = 0, gxz = 0, gyx = 0, gyy = 0, gyz = 0, gzx = 0, gzy = 0, gzz = 0;  // g<a><b> = du_a/dx_b
 #pragma omp simd reduction(+ : ux, uy, uz, gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz)
-  for (std::size_t j = 0; j < p.n; ++j) {
-    const float rx = at.x - p.x[j], ry = at.y - p.y[j], rz = at.z - p.z[j];
-    const float q = rx * rx + ry * ry + rz * rz + p.d2[j];
+  for (std::size_t j = 0; j < n; ++j) {
+    const float rx = ax - px[j], ry = ay - py[j], rz = az - pz[j];
+    const float q = rx * rx + ry * ry + rz * rz + pd2[j];
     const float inv = 1.0f / std::sqrt(q);
     const float k = inv * inv * inv;
     const float l = -3.0f * k * inv * inv;
-    const float sx = p.sx[j], sy = p.sy[j], sz = p.sz[j];
+    const float sx = psx[j], sy = psy[j], sz = psz[j];
     const float cx = sy * rz - sz * ry, cy = sz * rx - sx * rz, cz = sx * ry - sy * rx;
     ux += cx * k;
     uy += cy * k;

@@ -1,0 +1,95 @@
+// eddy render SCENE.json --step N --out FILE.png: one offscreen frame.
+#include <cstdio>
+#include <iostream>
+
+#include "apps/eddy/cli.h"
+#include "apps/eddy/commands.h"
+#include "apps/eddy/scene_render.h"
+#include "engine/error.h"
+#include "engine/image.h"
+#include "engine/scene.h"
+#include "render/offscreen_renderer.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+constexpr const char* kRenderHelp = R"(usage: eddy render SCENE.json --step N --out FILE.png [options]
+
+Simulates the scene to step N and renders that one frame offscreen (OSMesa) to a PNG.
+
+options:
+  --step N         the step to render, N in [0, 10000000] (default 0)
+  --out FILE.png   the image to write (required)
+  --width W        width in pixels, [1, 16384] (default: the scene's render.width, else 640)
+  --height H       height in pixels, [1, 16384] (default: the scene's render.height, else 360)
+  --view NAME      shaded | mask | normals | steps (default: the scene's render.view, else shaded)
+  --set KEY=VALUE  override a declared parameter (repeatable)
+  --threads T      worker threads, [0, 1024]; 0 = all cores
+  --seed S         seed of randomized emitters (default 1)
+  --help           this text
+)";
+
+}  // namespace
+
+int runRenderCommand(const std::vector<std::string>& argv) {
+  cli::Args a(argv);
+  std::string scenePath, out, view;
+  long long step = 0, seed = 1;
+  int threads = 0, width = 0, height = 0;
+  std::vector<std::string> sets;
+  while (!a.done()) {
+    const std::string arg = a.next();
+    if (arg == "--help" || arg == "-h") {
+      std::cout << kRenderHelp;
+      return 0;
+    } else if (arg == "--step") {
+      step = a.integer(arg, 0, 10'000'000);
+    } else if (arg == "--out") {
+      out = a.value(arg);
+    } else if (arg == "--width") {
+      width = int(a.integer(arg, 1, 16384));
+    } else if (arg == "--height") {
+      height = int(a.integer(arg, 1, 16384));
+    } else if (arg == "--view") {
+      view = a.value(arg);
+    } else if (arg == "--set") {
+      sets.push_back(a.value(arg));
+    } else if (arg == "--threads") {
+      threads = int(a.integer(arg, 0, 1024));
+    } else if (arg == "--seed") {
+      seed = a.integer(arg, 0, (1LL << 62));
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw InputError(describe("", arg, "unknown option for 'eddy render' (see eddy render --help)"));
+    } else if (scenePath.empty()) {
+      scenePath = arg;
+    } else {
+      throw InputError(describe("", arg, "unexpected argument: eddy render takes one scene file"));
+    }
+  }
+  if (scenePath.empty()) throw InputError("eddy render: missing SCENE.json (see eddy render --help)");
+  if (out.empty()) throw InputError(describe("", "--out", "is required: the PNG file to write"));
+
+  cli::applyThreads(threads);
+  const SceneFile scene = loadSceneFile(scenePath);
+  const Camera camera = readCamera(scene.camera, scene.path);
+  RenderSettings render = readRenderSettings(scene.render, scene.path);
+  if (width) render.width = width;
+  if (height) render.height = height;
+  if (!view.empty()) render.view = parseRenderView(view, "--view");
+  World world;
+  world.load(scene, std::uint64_t(seed), sets);
+  for (long long n = 0; n < step; ++n) world.step();
+  std::unique_ptr<OffscreenRenderer> renderer;
+  try {
+    renderer = OffscreenRenderer::create(render.width, render.height);
+  } catch (const GlUnavailableError& e) {
+    throw InputError(std::string("no OpenGL available: ") + e.what());
+  }
+  writePng(out, renderer->render(world.frameView(), camera, render));
+  std::printf("wrote %s (step %lld, t=%.4f s, %dx%d)\n", out.c_str(), step, world.stats().time, render.width,
+              render.height);
+  return 0;
+}
+
+}  // namespace eddy

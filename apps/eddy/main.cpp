@@ -1,0 +1,54 @@
+// eddy: the command-line front end (run, render, sdf). Exit codes: 0 success, 2 bad input, 1 internal error.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "apps/eddy/commands.h"
+#include "engine/error.h"
+
+namespace {
+
+constexpr const char* kHelp = R"(usage: eddy COMMAND [options]
+
+Eddy: a real-time vortex-particle fluid simulator whose liquids are drawn as raymarched surfaces.
+
+commands:
+  run SCENE.json     simulate a scene: PNG frames, stats.jsonl and summary.json (eddy run --help)
+  render SCENE.json  simulate to one step and render it offscreen to a PNG (eddy render --help)
+  sdf                density .npy -> signed distance .npy, timed (eddy sdf --help)
+
+Exit codes: 0 success, 2 bad input (the message names the file, field and allowed range), 1 internal error.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kHelp, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string command = args[0];
+  args.erase(args.begin());
+  try {
+    if (command == "run") return eddy::runRunCommand(args);
+    if (command == "render") return eddy::runRenderCommand(args);
+    if (command == "sdf") return eddy::runSdfCommand(args);
+    std::fprintf(stderr, "eddy: unknown command '%s' (commands: run, render, sdf; see eddy --help)\n",
+                 command.c_str());
+    return 2;
+  } catch (const eddy::InputError& e) {
+    std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
+    return 2;
+  } catch (const eddy::NonFiniteError& e) {
+    std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "eddy %s: error: out of memory (reduce grid size or vorton count)\n", command.c_str());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "eddy %s: internal error: %s\n", command.c_str(), e.what());
+    return 1;
+  }
+}

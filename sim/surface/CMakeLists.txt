@@ -1,0 +1,7 @@
+add_library(eddy_surface STATIC
+  liquid_surface.cpp
+  surface_identifier.cpp
+  eikonal_solver.cpp
+  sweep_strategies.cpp
+)
+target_link_libraries(eddy_surface PUBLIC eddy_engine)

@@ -1,0 +1,136 @@
+// The World's step against physics: invariants of inviscid flow and the direction a heavy drop falls.
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+#include "sim/emitters.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+SceneFile ringScene() {
+  return parseScene(R"({"version": 1, "name": "ring",
+    "parameters": {"time.dt": 0.01, "fluid.gravity": [0, 0, 0], "vorticity.baroclinic": 0, "grid.spacing": 0.04},
+    "emitters": [{"type": "vortex_ring", "center": [0, 0, 0], "axis": [0, 1, 0], "ring_radius": 0.4,
+                  "core_radius": 0.1, "circulation": 1.0, "vortons": 1200, "density_excess": 1.0}]})",
+                    "ring.json");
+}
+
+SceneFile dropScene() {
+  return parseScene(R"({"version": 1, "name": "drop",
+    "parameters": {"time.dt": 0.01, "grid.spacing": 0.02, "fluid.ambient_density": 1000},
+    "emitters": [{"type": "density_ball", "center": [0, 0.3, 0], "radius": 0.15, "density_excess": 300,
+                  "spacing": 0.03}]})",
+                    "drop.json");
+}
+
+TEST(World, InviscidRingConservesImpulseAndTotalVorticity) {
+  World w;
+  w.load(ringScene());
+  const glm::vec3 p0 = w.stats().diagnostics.linearImpulse;
+  const double expected = 1.0 * std::numbers::pi * 0.4 * 0.4;
+  EXPECT_NEAR(p0.y, expected, 0.03 * expected);
+  double absVorticity = 0.0;
+  for (std::size_t i = 0; i < w.vortons().size(); ++i) {
+    absVorticity += glm::length(w.vortons().vorticity[i]) * w.vortons().volume[i];
+  }
+  const double y0 = w.stats().diagnostics.centroid.y;
+  for (int n = 0; n < 30; ++n) w.step();
+  const glm::vec3 p1 = w.stats().diagnostics.linearImpulse;
+  const double drift = glm::length(p1 - p0) / glm::length(p0);
+  std::printf("ring: linear impulse drift %.3e over 30 steps, |sum omega V| / sum |omega| V = %.2e\n", drift,
+              glm::length(w.stats().diagnostics.totalVorticity) / absVorticity);
+  EXPECT_LT(drift, 5e-3);
+  EXPECT_LT(glm::length(w.stats().diagnostics.totalVorticity), 1e-4 * absVorticity);
+  // And the ring travels along its axis.
+  EXPECT_GT(w.stats().diagnostics.centroid.y, y0 + 0.02);
+}
+
+TEST(World, HeavyDropFallsAlongGravityAndRollsUp) {
+  World w;
+  w.load(dropScene());
+  const glm::vec3 c0 = w.stats().diagnostics.centroid;
+  const double mass0 = w.stats().diagnostics.mass;
+  EXPECT_NEAR(w.stats().gridMass, mass0, 1e-4 * mass0);
+  EXPECT_TRUE(w.stats().surface.hasSurface);
+  const double volume0 = w.stats().liquidVolume;
+  EXPECT_NEAR(volume0, 4.0 / 3.0 * std::numbers::pi * std::pow(0.15, 3), 0.05 * volume0);
+  for (int n = 0; n < 25; ++n) w.step();
+  const Diagnostics& d = w.stats().diagnostics;
+  EXPECT_LT(d.centroid.y, c0.y - 0.01) << "the drop must fall";
+  EXPECT_LT(std::hypot(d.centroid.x - c0.x, d.centroid.z - c0.z), 1e-3) << "and fall straight";
+  // Baroclinic generation makes a ring whose impulse points down (along g).
+  EXPECT_LT(d.linearImpulse.y, 0.0f);
+  EXPECT_LT(std::hypot(d.linearImpulse.x, d.linearImpulse.z), 1e-2 * std::abs(d.linearImpulse.y));
+  EXPECT_GT(d.maxVorticity, 0.0);
+  EXPECT_NEAR(w.stats().gridMass, mass0, 1e-4 * mass0);  // the splat keeps all the mass
+}
+
+TEST(World, SameSeedAndSceneGiveIdenticalStatsForOneAndTwoThreads) {
+  auto run = [](int threads) {
+    parallel::setThreadCount(threads);
+    World w;
+    w.load(dropScene(), 3);
+    for (int n = 0; n < 5; ++n) w.step();
+    nlohmann::json j = w.statsJson();
+    j.erase("stage_ms");
+    j.erase("sdf_ms");
+    return j.dump();
+  };
+  const std::string one = run(1), two = run(2);
+  parallel::setThreadCount(0);
+  EXPECT_EQ(one, two);
+}
+
+TEST(World, ParameterEditsTakeEffectOnTheNextStep) {
+  World w;
+  w.load(dropScene());
+  w.parameters().assign("time.dt=0.002");
+  w.step();
+  EXPECT_DOUBLE_EQ(w.stats().dt, 0.002);
+  EXPECT_NEAR(w.stats().time, 0.002, 1e-9);
+}
+
+TEST(World, CflCapsTheStep) {
+  World w;
+  w.load(ringScene(), 1, std::vector<std::string>{"time.dt=0.5", "time.cfl=0.1"});
+  w.step();
+  EXPECT_LT(w.stats().dt, 0.5);
+  EXPECT_GT(w.stats().dt, 0.0);
+}
+
+TEST(World, NonFiniteIsReportedNotPropagated) {
+  World w;
+  w.load(ringScene());
+  Vortons v = w.vortons();
+  v.vorticity[7] = glm::vec3(NAN, 0.0f, 0.0f);
+  try {
+    w.setVortons(v);
+    FAIL();
+  } catch (const NonFiniteError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("stage 'velocity'"), std::string::npos) << m;
+    EXPECT_NE(m.find("step 0"), std::string::npos) << m;
+  }
+}
+
+TEST(World, SceneErrorsNameFileAndField) {
+  World w;
+  SceneFile s = ringScene();
+  s.parameters["time.dt"] = 7.0;
+  try {
+    w.load(s);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ring.json"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("parameters.time.dt"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace eddy
