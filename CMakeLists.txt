@@ -14,7 +14,6 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 option(EDDY_NATIVE_V3 "Compile for x86-64-v3 (AVX2/FMA); off keeps the binaries portable" OFF)
 option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark programs" ON)
-option(EDDY_BUILD_DEMO "Build the GLFW + ImGui demo" ON)
 set(EDDY_SANITIZE "" CACHE STRING "Sanitizers to enable: address,undefined or thread")
 
 add_compile_options(-Wall -Wextra)
