@@ -16,6 +16,7 @@ namespace eddy {
 struct World::Settings {
   double dt, cfl;
   std::string solver;
+  VelocityOptions velocity;
   VorticitySettings vorticity;
   float kernelScale;
   bool fixedGrid;
@@ -33,6 +34,13 @@ void World::declareParameters(ParameterSet& p) {
                 "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u|.");
   p.declareChoice("velocity.solver", "direct", velocitySolverNames(),
                   "How velocity is computed from vorticity (direct: O(N^2) Biot-Savart, Rosenhead-Moore core).");
+  p.declareChoice("velocity.core", "rosenhead_moore", coreNames(),
+                  "Regularized core of the Biot-Savart kernel: rosenhead_moore (low-order algebraic) or gaussian.");
+  p.declareReal("velocity.theta", 0.4, 0.0, 1.5, "",
+                "Treecode opening angle: a cell of size s at distance d is used whole when s < theta d.");
+  p.declareInt("velocity.leaf_size", 16, 1, 1024, "vortons", "Treecode: most vortons in a leaf cell.");
+  p.declareReal("velocity.grid_spacing", 0.0, 0.0, 10.0, "m",
+                "Poisson solver cell size; 0 picks it from the vortons' core radii.");
   p.declareBool("vorticity.stretching", true, "Vortex stretching and tilting (omega . grad) u at the physical rate.");
   p.declareReal("vorticity.baroclinic", 1.0, 0.0, 100.0, "",
                 "Scale of baroclinic generation (grad rho x g) / rho0; 1 is physical, 0 turns buoyancy off.");
@@ -67,6 +75,10 @@ World::Settings World::readSettings() const {
   s.dt = p.real("time.dt");
   s.cfl = p.real("time.cfl");
   s.solver = p.choice("velocity.solver");
+  s.velocity.core = parseCore(p.choice("velocity.core"));
+  s.velocity.theta = float(p.real("velocity.theta"));
+  s.velocity.leafSize = int(p.integer("velocity.leaf_size"));
+  s.velocity.gridSpacing = float(p.real("velocity.grid_spacing"));
   s.vorticity.stretching = p.flag("vorticity.stretching");
   s.vorticity.baroclinicScale = float(p.real("vorticity.baroclinic"));
   s.vorticity.gravity = p.vec3("fluid.gravity");
@@ -137,6 +149,7 @@ void World::computeVelocity(const Settings& s, const Vortons& at) {
     solver_ = makeVelocitySolver(s.solver);
     solverName_ = s.solver;
   }
+  solver_->configure(s.velocity);
   const bool mid = &at == &midpoint_;
   auto& u = mid ? velocityMid_ : velocity_;
   auto& g = mid ? gradientMid_ : gradient_;

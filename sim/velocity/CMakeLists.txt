@@ -1,5 +1,6 @@
-target_sources(eddy_sim PRIVATE velocity_solver.cpp direct_solver.cpp)
+target_sources(eddy_sim PRIVATE velocity_solver.cpp kernels.cpp direct_solver.cpp treecode_solver.cpp
+                                poisson_solver.cpp)
 # The kernels' loops use `omp simd` reductions; -fno-math-errno lets sqrt vectorize. (Source properties are
 # per directory: name the one that defines eddy_sim.)
-set_source_files_properties(direct_solver.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/sim
+set_source_files_properties(direct_solver.cpp treecode_solver.cpp kernels.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/sim
                             PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-math-errno")

@@ -1,0 +1,1 @@
+// poisson: see poisson_solver.h

@@ -1,0 +1,1 @@
+// treecode: see treecode_solver.h
