@@ -148,6 +148,10 @@ SceneFile parseScene(const std::string& text, const std::string& path) {
     if (!e->is_array()) throw InputError(describe(path, "emitters", "expected an array of emitter objects"));
     s.emitters = *e;
   }
+  if (auto* o = r.raw("operations")) {
+    if (!o->is_array()) throw InputError(describe(path, "operations", "expected an array of operation objects"));
+    s.operations = *o;
+  }
   if (auto* c = r.raw("camera")) {
     if (!c->is_object()) throw InputError(describe(path, "camera", "expected an object"));
     s.camera = *c;
@@ -175,6 +179,7 @@ nlohmann::json toJson(const SceneFile& s) {
   if (!s.description.empty()) j["description"] = s.description;
   j["parameters"] = s.parameters;
   j["emitters"] = s.emitters;
+  j["operations"] = s.operations;
   j["camera"] = s.camera;
   j["render"] = s.render;
   return j;

@@ -4,7 +4,8 @@
 //
 //   { "version": 1, "name": "...", "description": "...",
 //     "parameters": { "time.dt": 0.01, ... },         // ParameterSet names
-//     "emitters": [ { "type": "density_ball", ... } ], // read by sim/emitters
+//     "emitters": [ { "type": "density_ball", ... } ], // read by sim/emitters (initial particles)
+//     "operations": [ { "type": "emit", ... } ],        // read by sim/particle_ops (every step)
 //     "camera": { "eye": [..], "target": [..], "up": [..], "fov_y": 45 },
 //     "render": { ... } }                              // read by the app that renders
 #pragma once
@@ -58,6 +59,7 @@ struct SceneFile {
   std::string name, description;
   nlohmann::json parameters = nlohmann::json::object();
   nlohmann::json emitters = nlohmann::json::array();
+  nlohmann::json operations = nlohmann::json::array();
   nlohmann::json camera = nlohmann::json::object();
   nlohmann::json render = nlohmann::json::object();
 };

@@ -13,4 +13,6 @@ target_sources(eddy_sim PRIVATE
   density_splat.cpp
   diagnostics.cpp
   world.cpp
+  particle_ops.cpp
+  tracer_advection.cpp
 )

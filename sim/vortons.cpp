@@ -10,6 +10,7 @@ void Vortons::reserve(std::size_t n) {
   densityExcess.reserve(n);
   temperature.reserve(n);
   fuel.reserve(n);
+  age.reserve(n);
 }
 
 void Vortons::clear() {
@@ -20,6 +21,7 @@ void Vortons::clear() {
   densityExcess.clear();
   temperature.clear();
   fuel.clear();
+  age.clear();
 }
 
 void Vortons::add(const glm::vec3& x, const glm::vec3& omega, float r, float v, float rho) {
@@ -30,6 +32,35 @@ void Vortons::add(const glm::vec3& x, const glm::vec3& omega, float r, float v, 
   densityExcess.push_back(rho);
   temperature.push_back(0.0f);
   fuel.push_back(0.0f);
+  age.push_back(0.0f);
+}
+
+namespace {
+template <typename T>
+void compact(std::vector<T>& v, const std::vector<char>& flag) {
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!flag[i]) v[out++] = v[i];
+  }
+  v.resize(out);
+}
+}  // namespace
+
+void removeFlagged(Vortons& v, const std::vector<char>& flag) {
+  compact(v.position, flag);
+  compact(v.vorticity, flag);
+  compact(v.radius, flag);
+  compact(v.volume, flag);
+  compact(v.densityExcess, flag);
+  compact(v.temperature, flag);
+  compact(v.fuel, flag);
+  compact(v.age, flag);
+}
+
+void removeFlagged(Tracers& t, const std::vector<char>& flag) {
+  compact(t.position, flag);
+  compact(t.age, flag);
+  compact(t.density, flag);
 }
 
 }  // namespace eddy

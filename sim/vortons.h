@@ -20,6 +20,7 @@ struct Vortons {
   std::vector<float> densityExcess;  // kg/m^3 above ambient
   std::vector<float> temperature;    // K above ambient (carried; no heat transfer yet)
   std::vector<float> fuel;           // fraction (carried; no combustion yet)
+  std::vector<float> age;            // s since emission
 
   std::size_t size() const { return position.size(); }
   bool empty() const { return position.empty(); }
@@ -29,11 +30,27 @@ struct Vortons {
   void add(const glm::vec3& x, const glm::vec3& omega, float radius, float volume, float densityExcess = 0.0f);
 };
 
-// Passive tracers: positions only (and an age), advected by the flow.
+// Passive tracers: advected by the flow, carrying an age and the density they sample from the grid.
 struct Tracers {
-  std::vector<glm::vec3> position;
-  std::vector<float> age;
+  std::vector<glm::vec3> position;  // m
+  std::vector<float> age;           // s since emission
+  std::vector<float> density;       // kg/m^3, the density excess sampled at the tracer after each step
   std::size_t size() const { return position.size(); }
+  bool empty() const { return position.empty(); }
+  void add(const glm::vec3& x) {
+    position.push_back(x);
+    age.push_back(0.0f);
+    density.push_back(0.0f);
+  }
+  void clear() {
+    position.clear();
+    age.clear();
+    density.clear();
+  }
 };
+
+// Removes the elements whose flag is set from every field, keeping the others' order (a stable compaction).
+void removeFlagged(Vortons& v, const std::vector<char>& flag);
+void removeFlagged(Tracers& t, const std::vector<char>& flag);
 
 }  // namespace eddy

@@ -10,11 +10,15 @@
 #include "engine/parallel.h"
 #include "sim/dynamics/vorticity_rate.h"
 #include "sim/emitters.h"
+#include "sim/tracer_advection.h"
 
 namespace eddy {
 
 struct World::Settings {
   double dt, cfl;
+  int stages;
+  bool tracersDirect;
+  float tracerSpacing;
   std::string solver;
   VelocityOptions velocity;
   VorticitySettings vorticity;
@@ -30,6 +34,8 @@ World::~World() = default;
 
 void World::declareParameters(ParameterSet& p) {
   p.declareReal("time.dt", 0.01, 1e-5, 1.0, "s", "Largest time step; the CFL cap may take a smaller one.");
+  p.declareChoice("time.integrator", "rk2", {"rk2", "rk3"},
+                  "Explicit Runge-Kutta scheme: rk2 (midpoint, 2 velocity evaluations) or rk3 (Kutta, 3).");
   p.declareReal("time.cfl", 0.5, 0.01, 5.0, "",
                 "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u|.");
   p.declareChoice("velocity.solver", "direct", velocitySolverNames(),
@@ -41,6 +47,11 @@ void World::declareParameters(ParameterSet& p) {
   p.declareInt("velocity.leaf_size", 16, 1, 1024, "vortons", "Treecode: most vortons in a leaf cell.");
   p.declareReal("velocity.grid_spacing", 0.0, 0.0, 10.0, "m",
                 "Poisson solver cell size; 0 picks it from the vortons' core radii.");
+  p.declareChoice("tracers.velocity", "grid", {"grid", "direct"},
+                  "How tracers get velocity: grid (the solver fills a velocity grid once per step, sampled "
+                  "trilinearly) or direct (the solver at every tracer at every stage).");
+  p.declareReal("tracers.grid_spacing", 0.0, 0.0, 10.0, "m",
+                "Cell size of the tracers' velocity grid; 0 = twice grid.spacing.");
   p.declareBool("vorticity.stretching", true, "Vortex stretching and tilting (omega . grad) u at the physical rate.");
   p.declareReal("vorticity.baroclinic", 1.0, 0.0, 100.0, "",
                 "Scale of baroclinic generation (grad rho x g) / rho0; 1 is physical, 0 turns buoyancy off.");
@@ -74,6 +85,10 @@ World::Settings World::readSettings() const {
   const ParameterSet& p = params_;
   s.dt = p.real("time.dt");
   s.cfl = p.real("time.cfl");
+  s.stages = p.choice("time.integrator") == "rk3" ? 3 : 2;
+  s.tracersDirect = p.choice("tracers.velocity") == "direct";
+  s.tracerSpacing = float(p.real("tracers.grid_spacing"));
+  if (s.tracerSpacing <= 0.0f) s.tracerSpacing = 2.0f * float(p.real("grid.spacing"));
   s.solver = p.choice("velocity.solver");
   s.velocity.core = parseCore(p.choice("velocity.core"));
   s.velocity.theta = float(p.real("velocity.theta"));
@@ -106,6 +121,14 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
   Vortons v;
   const float maxExcess = emitScene(scene.emitters, scene.path, v, seed);
+  ops_.load(scene.operations, scene.path, seed);
+  opsJson_ = scene.operations;
+  opsFile_ = scene.path;
+  seed_ = seed;
+  Tracers t;
+  ops_.emitInitial(v, t);
+  initialTracers_ = t;
+  tracers_ = std::move(t);
   if (maxExcess > 0.0f) params_.setDefault("surface.threshold", 0.5 * maxExcess);
   const glm::vec3 lo = params_.vec3("grid.min"), hi = params_.vec3("grid.max");
   if (params_.choice("grid.mode") == "fixed" && !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) {
@@ -122,7 +145,14 @@ void World::setVortons(Vortons v) {
   rebuildState();
 }
 
-void World::reset() { setVortons(initial_); }
+void World::reset() {
+  ops_.load(opsJson_, opsFile_, seed_);
+  Vortons v;
+  Tracers t;
+  ops_.emitInitial(v, t);  // re-advances the operations' random streams exactly as load did
+  tracers_ = initialTracers_;
+  setVortons(initial_);
+}
 
 void World::rebuildState() {
   profiler_.beginFrame();
@@ -199,15 +229,73 @@ void World::updateDiagnostics(const Settings& s) {
   double mass = 0.0;
   for (float d : density_.values()) mass += d;
   stats_.gridMass = mass * double(h) * double(h) * double(h);
+  tracers_.density.resize(tracers_.size());
+  parallel::forEach(0, tracers_.size(), [&](std::size_t i) { tracers_.density[i] = density_.sample(tracers_.position[i]); },
+                    4096);
   omegaMagnitude_.resize(vortons_.size());
   for (std::size_t i = 0; i < vortons_.size(); ++i) omegaMagnitude_[i] = glm::length(vortons_.vorticity[i]);
+}
+
+namespace {
+
+// Butcher tableaux: a[i][j] for stage i from stage j, b[j] the weights.
+struct Tableau {
+  int stages;
+  double a[3][3];
+  double b[3];
+};
+constexpr Tableau kMidpoint{2, {{0, 0, 0}, {0.5, 0, 0}, {0, 0, 0}}, {0.0, 1.0, 0.0}};
+constexpr Tableau kKutta3{3, {{0, 0, 0}, {0.5, 0, 0}, {-1.0, 2.0, 0}}, {1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0}};
+
+}  // namespace
+
+void World::tracerVelocityGrid(const Settings& s) {
+  // A grid over the tracers' bounding box (one cell of margin), filled by the solver at x_n.
+  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  for (const glm::vec3& x : tracers_.position) {
+    lo = glm::min(lo, x);
+    hi = glm::max(hi, x);
+  }
+  const float h = s.tracerSpacing;
+  lo -= h;
+  hi += h;
+  GridGeometry g;
+  g.spacing = h;
+  g.origin = lo;
+  std::size_t count = 1;
+  int dims[3];
+  for (int a = 0; a < 3; ++a) {
+    const double cells = std::ceil((hi[a] - lo[a]) / h);
+    if (!(cells < 4096)) {
+      throw InputError(describe("", "tracers.grid_spacing",
+                                "the tracers spread over more than 4096 cells along an axis; increase the spacing "
+                                "or use tracers.velocity = direct"));
+    }
+    dims[a] = int(cells) + 1;
+    count *= std::size_t(dims[a]);
+  }
+  if (count > s.fit.maxPoints) {
+    throw InputError(describe("", "tracers.grid_spacing",
+                              "the tracer velocity grid would need " + std::to_string(count) +
+                                  " points, more than grid.max_points; increase tracers.grid_spacing"));
+  }
+  g.shape = {dims[0], dims[1], dims[2]};
+  velocityGrid_.reshape(g);
+  gridPoints_.resize(count);
+  for (int k = 0; k < dims[2]; ++k)
+    for (int j = 0; j < dims[1]; ++j)
+      for (int i = 0; i < dims[0]; ++i) gridPoints_[g.index(i, j, k)] = g.position(i, j, k);
+  solver_->computeVelocity(vortons_, gridPoints_, velocityGrid_.values());
+  checkFinite(velocityGrid_.values(), "tracers");
 }
 
 void World::step() {
   profiler_.beginFrame();
   const Settings s = readSettings();
   const std::size_t n = vortons_.size();
-  if (solverName_ != s.solver || velocity_.size() != n) computeVelocity(s, vortons_);
+  if (!solver_ || solverName_ != s.solver || velocity_.size() != n) computeVelocity(s, vortons_);
+  solver_->configure(s.velocity);
+  const Tableau& tab = s.stages == 3 ? kKutta3 : kMidpoint;
 
   // CFL cap from the velocity and its gradient at the start of the step.
   double dt = s.dt;
@@ -223,37 +311,101 @@ void World::step() {
     if (maxG > 0.0f) dt = std::min(dt, s.cfl / double(maxG));
   }
 
-  rate_.resize(n);
-  rateMid_.resize(n);
+  const glm::vec3 windV = ops_.wind(ParticleTarget::Vortons);
+  const glm::vec3 windT = ops_.wind(ParticleTarget::Tracers);
+  const std::size_t nt = tracers_.size();
+  ku_.resize(3);
+  kr_.resize(3);
+  kt_.resize(3);
+  for (int i = 0; i < tab.stages; ++i) {
+    ku_[i].resize(n);
+    kr_[i].resize(n);
+    kt_[i].resize(nt);
+  }
+  if (nt > 0 && !s.tracersDirect) {
+    auto scope = profiler_.scope("tracers");
+    tracerVelocityGrid(s);
+  }
+  // Stage velocity of the tracers at `positions`, with `sources` the stage's vortons.
+  // (Direct mode only: grid mode advects the tracers in one pass after the vortons.)
+  const bool tracersDirect = nt > 0 && s.tracersDirect;
+  auto tracerStageVelocity = [&](const Vortons& sources, std::span<const glm::vec3> positions,
+                                 std::vector<glm::vec3>& out) {
+    if (!tracersDirect) return;
+    auto scope = profiler_.scope("tracers");
+    solver_->computeVelocity(sources, positions, out);
+    for (glm::vec3& u : out) u += windT;
+    checkFinite(out, "tracers");
+  };
+
+  // Stage 0 is the cached velocity at x_n.
   {
     auto scope = profiler_.scope("vorticity");
-    vorticityRate(vortons_.position, vortons_.vorticity, gradient_, density_, s.vorticity, rate_);
-    checkFinite(rate_, "vorticity");
+    vorticityRate(vortons_.position, vortons_.vorticity, gradient_, density_, s.vorticity, kr_[0]);
+    checkFinite(kr_[0], "vorticity");
+  }
+  for (std::size_t i = 0; i < n; ++i) ku_[0][i] = velocity_[i] + windV;
+  tracerStageVelocity(vortons_, tracers_.position, kt_[0]);
+
+  for (int st = 1; st < tab.stages; ++st) {
+    {
+      auto scope = profiler_.scope("advect");
+      midpoint_ = vortons_;  // the stage's sources: a full vorton set with moved positions and vorticity
+      parallel::forEach(0, n, [&](std::size_t i) {
+        glm::vec3 dx(0.0f), dw(0.0f);
+        for (int j = 0; j < st; ++j) {
+          const float w = float(dt * tab.a[st][j]);
+          dx += w * ku_[j][i];
+          dw += w * kr_[j][i];
+        }
+        midpoint_.position[i] += dx;
+        midpoint_.vorticity[i] += dw;
+      }, 1024);
+      tracerStage_.resize(nt);
+      for (std::size_t i = 0; tracersDirect && i < nt; ++i) {
+        glm::vec3 dx(0.0f);
+        for (int j = 0; j < st; ++j) dx += float(dt * tab.a[st][j]) * kt_[j][i];
+        tracerStage_[i] = tracers_.position[i] + dx;
+      }
+    }
+    computeVelocity(s, midpoint_);
+    {
+      auto scope = profiler_.scope("vorticity");
+      vorticityRate(midpoint_.position, midpoint_.vorticity, gradientMid_, density_, s.vorticity, kr_[st]);
+      checkFinite(kr_[st], "vorticity");
+    }
+    for (std::size_t i = 0; i < n; ++i) ku_[st][i] = velocityMid_[i] + windV;
+    tracerStageVelocity(midpoint_, tracerStage_, kt_[st]);
   }
   {
     auto scope = profiler_.scope("advect");
-    midpoint_ = vortons_;  // copies radius/volume/scalars too: the midpoint sources are a full vorton set
-    const float half = float(0.5 * dt);
     parallel::forEach(0, n, [&](std::size_t i) {
-      midpoint_.position[i] += half * velocity_[i];
-      midpoint_.vorticity[i] += half * rate_[i];
+      glm::vec3 dx(0.0f), dw(0.0f);
+      for (int j = 0; j < tab.stages; ++j) {
+        const float w = float(dt * tab.b[j]);
+        dx += w * ku_[j][i];
+        dw += w * kr_[j][i];
+      }
+      vortons_.position[i] += dx;
+      vortons_.vorticity[i] += dw;
     }, 1024);
-  }
-  computeVelocity(s, midpoint_);
-  {
-    auto scope = profiler_.scope("vorticity");
-    vorticityRate(midpoint_.position, midpoint_.vorticity, gradientMid_, density_, s.vorticity, rateMid_);
-    checkFinite(rateMid_, "vorticity");
-  }
-  {
-    auto scope = profiler_.scope("advect");
-    const float full = float(dt);
-    parallel::forEach(0, n, [&](std::size_t i) {
-      vortons_.position[i] += full * velocityMid_[i];
-      vortons_.vorticity[i] += full * rateMid_[i];
-    }, 1024);
+    for (std::size_t i = 0; tracersDirect && i < nt; ++i) {
+      glm::vec3 dx(0.0f);
+      for (int j = 0; j < tab.stages; ++j) dx += float(dt * tab.b[j]) * kt_[j][i];
+      tracers_.position[i] += dx;
+    }
     checkFinite(vortons_.position, "advect");
     checkFinite(vortons_.vorticity, "advect");
+  }
+  if (nt > 0 && !s.tracersDirect) {
+    auto scope = profiler_.scope("tracers");
+    advectInField(tracers_.position, dt, s.stages == 3 ? RkScheme::Kutta3 : RkScheme::Midpoint2,
+                  [&](const glm::vec3& x) { return velocityGrid_.sample(x) + windT; });
+  }
+  checkFinite(tracers_.position, "tracers");
+  if (!ops_.empty()) {
+    auto scope = profiler_.scope("operations");
+    ops_.apply(dt, vortons_, tracers_);
   }
   stats_.step += 1;
   stats_.time += dt;
@@ -274,7 +426,7 @@ nlohmann::json World::statsJson() const {
   j["time"] = stats_.time;
   j["dt"] = stats_.dt;
   j["vortons"] = vortons_.size();
-  j["tracers"] = 0;
+  j["tracers"] = tracers_.size();
   j["stage_ms"] = profiler_.currentFrameJson();
   j["total_vorticity"] = vec(d.totalVorticity);
   j["linear_impulse"] = vec(d.linearImpulse);
@@ -302,6 +454,7 @@ FrameView World::frameView() const {
   f.sdfMaxDistance = maxDistance > 0 ? float(maxDistance) : 0.0f;
   f.vortonPositions = vortons_.position;
   f.vortonVorticity = omegaMagnitude_;
+  f.tracerPositions = tracers_.position;
   f.step = stats_.step;
   f.time = stats_.time;
   return f;

@@ -1,11 +1,15 @@
 // World: the vortons, the per-frame grids and the stages of one step, run in order and timed.
 //
-// One step (RK2 midpoint, "first same as last": the velocity at the end of a step is the next step's first
-// stage, so a step costs two velocity evaluations):
-//   velocity (u, grad u at x_n, cached) -> vorticity rate -> midpoint -> velocity at the midpoint ->
-//   vorticity rate -> advect -> splat density at x_{n+1} -> identify + eikonal (SDF) -> velocity at x_{n+1}
-//   -> diagnostics.
-// The baroclinic term at both RK2 stages samples the density grid splatted at x_n.
+// One step, an explicit Runge-Kutta method chosen by time.integrator (rk2 midpoint or Kutta's rk3), "first
+// same as last": the velocity at the end of a step is the next step's first stage, so a step costs one
+// velocity evaluation per stage after the first:
+//   velocity (u, grad u at x_n, cached) -> vorticity rate -> [stage state -> velocity -> vorticity rate]...
+//   -> advect vortons (and tracers) -> particle operations -> splat density at x_{n+1} -> identify + eikonal
+//   (SDF) -> velocity at x_{n+1} -> diagnostics.
+// The baroclinic term at every stage samples the density grid splatted at x_n. Tracers move with the
+// solver's velocity evaluated at them at every stage (tracers.velocity = direct), or with a velocity grid the
+// solver fills once per step at x_n (tracers.velocity = grid: the article's hybrid, far cheaper for many
+// tracers).
 // Every stage is recorded in the Profiler; a non-finite value stops the step with NonFiniteError naming the
 // stage and step. Parameters are read at the start of every step, so edits take effect on the next one.
 #pragma once
@@ -25,6 +29,7 @@
 #include "engine/uniform_grid.h"
 #include "sim/density_splat.h"
 #include "sim/diagnostics.h"
+#include "sim/particle_ops.h"
 #include "sim/surface/liquid_surface.h"
 #include "sim/velocity/velocity_solver.h"
 #include "sim/vortons.h"
@@ -64,6 +69,8 @@ class World {
   void step();
 
   const Vortons& vortons() const { return vortons_; }
+  const Tracers& tracers() const { return tracers_; }
+  void setTracers(Tracers t) { tracers_ = std::move(t); }
   std::span<const glm::vec3> velocity() const { return velocity_; }
   const UniformGrid<float>& density() const { return density_; }
   const UniformGrid<float>& sdf() const { return sdf_; }
@@ -77,6 +84,7 @@ class World {
   Settings readSettings() const;
   void rebuildState();
   void computeVelocity(const Settings& s, const Vortons& at);
+  void tracerVelocityGrid(const Settings& s);
   void updateSurface(const Settings& s);
   void updateDiagnostics(const Settings& s);
   void checkFinite(std::span<const glm::vec3> values, const char* stage) const;
@@ -84,8 +92,17 @@ class World {
   ParameterSet params_;
   Profiler profiler_;
   Vortons initial_, vortons_, midpoint_;
-  std::vector<glm::vec3> velocity_, velocityMid_, rate_, rateMid_;
+  Tracers initialTracers_, tracers_;
+  ParticleOps ops_;
+  nlohmann::json opsJson_;
+  std::string opsFile_;
+  std::uint64_t seed_ = 1;
+  std::vector<glm::vec3> velocity_, velocityMid_;
   std::vector<glm::mat3> gradient_, gradientMid_;
+  std::vector<std::vector<glm::vec3>> ku_, kr_, kt_;  // per RK stage: vorton velocity, vorticity rate, tracer velocity
+  std::vector<glm::vec3> tracerStage_, tracerVelocity_;
+  UniformGrid<glm::vec3> velocityGrid_;
+  std::vector<glm::vec3> gridPoints_;
   std::vector<float> omegaMagnitude_;
   std::unique_ptr<VelocitySolver> solver_;
   std::string solverName_;

@@ -17,7 +17,8 @@ namespace eddy {
 struct LiquidSurface::Impl {
   surface::Workspace ws;
   surface::EikonalSolver solver;
-  std::map<std::string, std::unique_ptr<surface::SweepStrategy>> strategies;  // created on first use, then kept
+  std::map<std::string, std::unique_ptr<surface::SweepStrategy>>
+      strategies;  // created on first use, then kept
 
   surface::SweepStrategy& strategy(const std::string& name) {
     auto it = strategies.find(name);
@@ -31,7 +32,9 @@ LiquidSurface::~LiquidSurface() = default;
 LiquidSurface::LiquidSurface(LiquidSurface&&) noexcept = default;
 LiquidSurface& LiquidSurface::operator=(LiquidSurface&&) noexcept = default;
 
-std::vector<std::string> LiquidSurface::strategies() { return surface::strategyNames(); }
+std::vector<std::string> LiquidSurface::strategies() {
+  return surface::strategyNames();
+}
 
 namespace {
 
@@ -42,11 +45,13 @@ void validate(const UniformGrid<float>& density, const SurfaceSettings& s) {
     throw InputError(describe("", "tolerance", "must be finite and >= 0"));
   if (s.maxIterations < 1 || s.maxIterations > 100000)
     throw InputError(describe("", "max_iterations", "must be in [1, 100000]"));
-  if (s.blockSize < 2 || s.blockSize > 256) throw InputError(describe("", "block_size", "must be in [2, 256]"));
+  if (s.blockSize < 2 || s.blockSize > 256)
+    throw InputError(describe("", "block_size", "must be in [2, 256]"));
   if (!(density.spacing() > 0.0f) || !std::isfinite(density.spacing()))
     throw InputError(describe("", "spacing", "must be finite and > 0"));
   const GridShape& g = density.shape();
-  if (g.nx < 1 || g.ny < 1 || g.nz < 1) throw InputError(describe("", "density", "grid must have >= 1 point per axis"));
+  if (g.nx < 1 || g.ny < 1 || g.nz < 1)
+    throw InputError(describe("", "density", "grid must have >= 1 point per axis"));
   if (g.count() >= std::size_t(1) << 31)
     throw InputError(describe("", "density", "grid must have fewer than 2^31 points"));
 }

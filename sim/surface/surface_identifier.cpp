@@ -22,7 +22,9 @@ struct Lattice {
 
 constexpr float kDiscRadius = 0.75f;  // cells; see SurfacePoint
 
-inline bool inside(float phi) { return phi > 0.0f; }
+inline bool inside(float phi) {
+  return phi > 0.0f;
+}
 
 // True if point (i,j,k) has a face neighbour on the other side of the surface.
 inline bool nextToCrossing(const float* phi, const Lattice& L, const int c[3], std::size_t p) {
@@ -35,7 +37,8 @@ inline bool nextToCrossing(const float* phi, const Lattice& L, const int c[3], s
 }
 
 // Distance (lattice units) from pinned point p to the local surface and its closest point there.
-inline float pinnedDistance(const float* phi, const Lattice& L, const int c[3], std::size_t p, SurfacePoint& closest) {
+inline float pinnedDistance(const float* phi, const Lattice& L, const int c[3], std::size_t p,
+                            SurfacePoint& closest) {
   const float f0 = phi[p];
   const bool in = inside(f0);
   float d[3] = {kFar, kFar, kFar};  // nearest crossing per axis, in cells
@@ -123,9 +126,10 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   if (bad != kNone) {
     const std::size_t nx = std::size_t(shape.nx), ny = std::size_t(shape.ny);
     const std::size_t i = bad % nx, j = (bad / nx) % ny, k = bad / (nx * ny);
-    throw InputError(describe("", "density", "non-finite value " + std::to_string(rho[bad]) + " at (i, j, k) = (" +
-                                                 std::to_string(i) + ", " + std::to_string(j) + ", " +
-                                                 std::to_string(k) + "); every value must be finite"));
+    throw InputError(describe("", "density",
+                              "non-finite value " + std::to_string(rho[bad]) + " at (i, j, k) = (" +
+                                  std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) +
+                                  "); every value must be finite"));
   }
 
   const Lattice L{{shape.nx, shape.ny, shape.nz},
@@ -186,9 +190,10 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
       }
   });
 
-  // Pass 4: free points diagonal to a pinned point start from the nearest of their 26 neighbours' closest points.
-  // The sweeps exchange closest points between face neighbours only, and where the surface runs diagonally
-  // a point 0.7 cells from it may have no pinned face neighbour; without this it starts ~0.7 cells too far.
+  // Pass 4: free points diagonal to a pinned point start from the nearest of their 26 neighbours' closest
+  // points. The sweeps exchange closest points between face neighbours only, and where the surface runs
+  // diagonally a point 0.7 cells from it may have no pinned face neighbour; without this it starts ~0.7 cells
+  // too far.
   const SurfacePoint* pts = ws.sources.data();
   parallel::forEach(0, std::size_t(shape.nz), [&](std::size_t k) {
     const int kk = int(k);

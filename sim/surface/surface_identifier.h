@@ -3,15 +3,15 @@
 // Input: a density grid (any shape, >= 1 point per axis), the iso value and which side is inside.
 // Output (in the Workspace, lattice units): phi, and for every point with a sign change to a face neighbour
 // (edges on every face of the grid included) pinned = 1, dist = its unsigned distance to the locally fitted
-// surface plane, source = index of its closest surface point in `sources` (flat index order). Every other point
-// gets dist = kFar, source = -1. Deterministic and independent of the thread count. Cost: ~3 passes over the
-// grid, parallel over z-slices.
+// surface plane, source = index of its closest surface point in `sources` (flat index order). Every other
+// point gets dist = kFar, source = -1. Deterministic and independent of the thread count. Cost: ~3 passes
+// over the grid, parallel over z-slices.
 //
 // The distance estimate: the surface is the plane through the nearest edge crossing (linear interpolation of
-// density - threshold) with the normal of the central-difference gradient of the density at the point; where the
-// gradient is degenerate it falls back to the plane through the nearest crossing on each axis
-// (d = 1 / sqrt(sum 1/d_a^2)). Both are exact for a planar surface; for a sphere of radius R cells the error is
-// about 1 / (2R) cells.
+// density - threshold) with the normal of the central-difference gradient of the density at the point; where
+// the gradient is degenerate it falls back to the plane through the nearest crossing on each axis (d = 1 /
+// sqrt(sum 1/d_a^2)). Both are exact for a planar surface; for a sphere of radius R cells the error is about
+// 1 / (2R) cells.
 #pragma once
 
 #include <cstddef>

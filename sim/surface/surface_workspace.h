@@ -20,9 +20,10 @@ namespace eddy::surface {
 inline constexpr float kFar = std::numeric_limits<float>::infinity();  // "not reached yet"
 
 // A sample of the surface: a point on it, its unit normal, and how far (cells) along the tangent plane the
-// sample stands for its neighbourhood. Samples are about a cell apart (up to sqrt(2) on diagonal surfaces), so
-// measuring to the tangent disc of radius ~0.75 instead of to the point removes the "nearest sample is not the
-// nearest surface point" error (up to 0.4 cells) at the cost of r^2 / (2 R) cells on a surface of radius R.
+// sample stands for its neighbourhood. Samples are about a cell apart (up to sqrt(2) on diagonal surfaces),
+// so measuring to the tangent disc of radius ~0.75 instead of to the point removes the "nearest sample is not
+// the nearest surface point" error (up to 0.4 cells) at the cost of r^2 / (2 R) cells on a surface of radius
+// R.
 struct SurfacePoint {
   glm::vec3 p{0.0f};
   float radius = 0.0f;  // 0: no reliable normal, plain distance to p
@@ -42,13 +43,16 @@ inline float distance2(const SurfacePoint& s, const glm::vec3& x) {
 
 struct Workspace {
   GridShape shape;
-  std::vector<float> phi;             // +: inside the liquid, -/0: outside (density - threshold, sign-flipped for bubbles)
-  std::vector<float> dist;            // unsigned distance to the surface, kFar where unknown
-  std::vector<std::int32_t> source;   // index into `sources` of the point's closest surface point, none() = none
-  std::vector<std::uint8_t> pinned;   // 1: set by identification, never changed by the fill
-  std::vector<SurfacePoint> sources;  // surface samples of the pinned points (lattice coordinates), flat order,
-                                      // then one sentinel far outside the grid (so lookups need no branch)
-  std::size_t sourceCount = 0;        // samples before the sentinel
+  std::vector<float>
+      phi;  // +: inside the liquid, -/0: outside (density - threshold, sign-flipped for bubbles)
+  std::vector<float> dist;  // unsigned distance to the surface, kFar where unknown
+  std::vector<std::int32_t>
+      source;  // index into `sources` of the point's closest surface point, none() = none
+  std::vector<std::uint8_t> pinned;  // 1: set by identification, never changed by the fill
+  std::vector<SurfacePoint>
+      sources;                  // surface samples of the pinned points (lattice coordinates), flat order,
+                                // then one sentinel far outside the grid (so lookups need no branch)
+  std::size_t sourceCount = 0;  // samples before the sentinel
   std::int32_t none() const { return std::int32_t(sourceCount); }
   std::vector<std::uint8_t> rowPinned;  // per (j, k) row: 1 if it holds a pinned point
   std::vector<std::size_t> sliceCount;  // per z-slice pinned counts, then their exclusive prefix sums

@@ -21,7 +21,9 @@ void BlockLayout::set(int nx, int ny, int nz, int blockSize) {
 namespace {
 
 // Block coordinate counted from the sweep's starting corner.
-inline int fromStart(int b, int s, int nb) { return s > 0 ? b : nb - 1 - b; }
+inline int fromStart(int b, int s, int nb) {
+  return s > 0 ? b : nb - 1 - b;
+}
 
 class SerialStrategy final : public SweepStrategy {
  public:
@@ -120,7 +122,9 @@ class HyperplaneStrategy final : public SweepStrategy {
 
 }  // namespace
 
-std::vector<std::string> strategyNames() { return {"wavefront", "hyperplane", "serial"}; }
+std::vector<std::string> strategyNames() {
+  return {"wavefront", "hyperplane", "serial"};
+}
 
 std::unique_ptr<SweepStrategy> makeStrategy(const std::string& name) {
   if (name == "wavefront") return std::make_unique<WavefrontStrategy>();

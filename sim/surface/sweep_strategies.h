@@ -2,8 +2,8 @@
 //
 // A sweep in direction s = (sx, sy, sz) (each +1 or -1) must run every block after its upstream face
 // neighbours (block - s_a e_a) and before its downstream ones. A block's update reads only points of its own
-// block and of its 6 face neighbours, so any schedule that respects those edges gives bitwise the same values as
-// the serial sweep: the strategies differ in speed only, never in output. `work` is called once per block
+// block and of its 6 face neighbours, so any schedule that respects those edges gives bitwise the same values
+// as the serial sweep: the strategies differ in speed only, never in output. `work` is called once per block
 // (never per voxel), possibly from several threads at once for blocks that are not face neighbours.
 #pragma once
 
@@ -16,7 +16,8 @@
 
 namespace eddy::surface {
 
-// A non-overlapping partition of an nx*ny*nz lattice into blocks of edge `size` (the last one per axis shorter).
+// A non-overlapping partition of an nx*ny*nz lattice into blocks of edge `size` (the last one per axis
+// shorter).
 struct BlockLayout {
   int size = 16;
   int n[3] = {0, 0, 0};       // points per axis

@@ -1,13 +1,14 @@
-// Direct Biot-Savart summation, O(N M) for N sources and M targets, with the Rosenhead-Moore (low-order
-// algebraic) regularized kernel:
-//   u(x) = 1/(4 pi) sum_j (omega_j V_j) x r / (|r|^2 + delta_j^2)^(3/2),   r = x - x_j, delta_j = radius_j,
-// which is finite everywhere, tends to the singular Biot-Savart law far from the core and has an analytic
-// gradient. Sources are packed into structure-of-arrays float buffers so the inner loop vectorizes; targets
-// are split across threads; every target's sum runs in source order, so results do not depend on threads.
+// Direct Biot-Savart summation, O(N M) for N sources and M targets, with the selected regularized core
+// (options().core; see kernels.h):
+//   u(x) = 1/(4 pi) sum_j (omega_j V_j) x r K(|r|^2, delta_j^2),   r = x - x_j, delta_j = radius_j,
+// finite everywhere, tending to the singular Biot-Savart law far from the cores, with the analytic gradient.
+// Sources are packed into structure-of-arrays float buffers so the inner loop vectorizes (AVX2/FMA clone
+// chosen at run time); targets are split across threads; every target's sum runs in source order, so results
+// do not depend on the thread count. Cost per pair (this machine's figures in docs/benchmarks-velocity.md):
+// Rosenhead-Moore ~20 flops + sqrt + divide; Gaussian about 3x that; the gradient roughly doubles either.
 #pragma once
 
-#include <vector>
-
+#include "sim/velocity/kernels.h"
 #include "sim/velocity/velocity_solver.h"
 
 namespace eddy {
@@ -19,8 +20,7 @@ class DirectSolver final : public VelocitySolver {
                        std::span<glm::mat3> gradient = {}) override;
 
  private:
-  // Packed sources: position, strength omega V / (4 pi), delta^2. Reused between calls.
-  std::vector<float> x_, y_, z_, sx_, sy_, sz_, d2_;
+  kernels::SourceBuffers packed_;  // reused between calls
 };
 
 }  // namespace eddy

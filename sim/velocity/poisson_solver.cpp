@@ -1,1 +1,641 @@
-// poisson: see poisson_solver.h
+#include "sim/velocity/poisson_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <tbb/enumerable_thread_specific.h>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+
+namespace eddy {
+namespace {
+
+constexpr int kLanes = 16;  // transforms run on 16 independent lines at once: the inner loops vectorize
+
+// One pass of a self-sorting (Stockham) mixed-radix DIT FFT on `w` interleaved lanes, split re/im:
+// element e of lane b lives at [e * w + b]. With L = product of the radices already applied, r = n / (L p):
+//   out[s L p + j + L v] = sum_u omega_p^(u v) * (omega_{L p}^(j u) * in[(s + r u) L + j]).
+void stage(const float* __restrict ir, const float* __restrict ii, float* __restrict orr, float* __restrict oi, int n,
+           int L, int p, const float* twr, const float* twi, int w) {
+  const int r = n / (L * p);
+  for (int s = 0; s < r; ++s) {
+    for (int j = 0; j < L; ++j) {
+      const float* tr = twr + j * (p - 1);
+      const float* ti = twi + j * (p - 1);
+      const std::size_t in0 = std::size_t(s * L + j) * w, dIn = std::size_t(r * L) * w;
+      const std::size_t out0 = std::size_t(s * L * p + j) * w, dOut = std::size_t(L) * w;
+      if (p == 2) {
+        const float wr = tr[0], wi = ti[0];
+        for (int b = 0; b < w; ++b) {
+          const float ar = ir[in0 + b], ai = ii[in0 + b];
+          const float xr = ir[in0 + dIn + b], xi = ii[in0 + dIn + b];
+          const float t1r = xr * wr - xi * wi, t1i = xr * wi + xi * wr;
+          orr[out0 + b] = ar + t1r;
+          oi[out0 + b] = ai + t1i;
+          orr[out0 + dOut + b] = ar - t1r;
+          oi[out0 + dOut + b] = ai - t1i;
+        }
+      } else if (p == 4) {
+        const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1], w3r = tr[2], w3i = ti[2];
+        for (int b = 0; b < w; ++b) {
+          const float t0r = ir[in0 + b], t0i = ii[in0 + b];
+          const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
+          const float x2r = ir[in0 + 2 * dIn + b], x2i = ii[in0 + 2 * dIn + b];
+          const float x3r = ir[in0 + 3 * dIn + b], x3i = ii[in0 + 3 * dIn + b];
+          const float t1r = x1r * w1r - x1i * w1i, t1i = x1r * w1i + x1i * w1r;
+          const float t2r = x2r * w2r - x2i * w2i, t2i = x2r * w2i + x2i * w2r;
+          const float t3r = x3r * w3r - x3i * w3i, t3i = x3r * w3i + x3i * w3r;
+          const float b0r = t0r + t2r, b0i = t0i + t2i, b1r = t0r - t2r, b1i = t0i - t2i;
+          const float b2r = t1r + t3r, b2i = t1i + t3i, b3r = t1r - t3r, b3i = t1i - t3i;
+          orr[out0 + b] = b0r + b2r;
+          oi[out0 + b] = b0i + b2i;
+          orr[out0 + dOut + b] = b1r + b3i;  // b1 - i b3
+          oi[out0 + dOut + b] = b1i - b3r;
+          orr[out0 + 2 * dOut + b] = b0r - b2r;
+          oi[out0 + 2 * dOut + b] = b0i - b2i;
+          orr[out0 + 3 * dOut + b] = b1r - b3i;  // b1 + i b3
+          oi[out0 + 3 * dOut + b] = b1i + b3r;
+        }
+      } else {  // odd radix (3, 5): a plain small DFT, rare enough not to need a hand-written butterfly
+        float cr[5], ci[5];
+        for (int k = 0; k < p; ++k) {
+          cr[k] = float(std::cos(2.0 * std::numbers::pi * k / p));
+          ci[k] = float(-std::sin(2.0 * std::numbers::pi * k / p));
+        }
+        for (int b = 0; b < w; ++b) {
+          float tR[5], tI[5];
+          tR[0] = ir[in0 + b];
+          tI[0] = ii[in0 + b];
+          for (int u = 1; u < p; ++u) {
+            const float xr = ir[in0 + u * dIn + b], xi = ii[in0 + u * dIn + b];
+            tR[u] = xr * tr[u - 1] - xi * ti[u - 1];
+            tI[u] = xr * ti[u - 1] + xi * tr[u - 1];
+          }
+          for (int v = 0; v < p; ++v) {
+            float sr = 0.0f, si = 0.0f;
+            for (int u = 0; u < p; ++u) {
+              const int k = (u * v) % p;
+              sr += tR[u] * cr[k] - tI[u] * ci[k];
+              si += tR[u] * ci[k] + tI[u] * cr[k];
+            }
+            orr[out0 + v * dOut + b] = sr;
+            oi[out0 + v * dOut + b] = si;
+          }
+        }
+      }
+    }
+  }
+}
+
+struct Plan {
+  int n = 0;
+  std::vector<int> radix;
+  std::vector<std::vector<float>> twr, twi;  // per stage: [j * (p - 1) + u - 1] = exp(-2 pi i j u / (L p))
+
+  void build(int size) {
+    n = size;
+    radix.clear();
+    twr.clear();
+    twi.clear();
+    int m = size;
+    while (m % 4 == 0) radix.push_back(4), m /= 4;
+    for (int p : {2, 3, 5})
+      while (m % p == 0) radix.push_back(p), m /= p;
+    int L = 1;
+    for (int p : radix) {
+      std::vector<float> r(std::size_t(L) * (p - 1)), i(r.size());
+      for (int j = 0; j < L; ++j)
+        for (int u = 1; u < p; ++u) {
+          const double a = -2.0 * std::numbers::pi * double(j) * u / double(L * p);
+          r[std::size_t(j) * (p - 1) + u - 1] = float(std::cos(a));
+          i[std::size_t(j) * (p - 1) + u - 1] = float(std::sin(a));
+        }
+      twr.push_back(std::move(r));
+      twi.push_back(std::move(i));
+      L *= p;
+    }
+  }
+  // Forward unnormalized DFT of the w lanes in (ar, ai), using (br, bi) as scratch. Returns true when the
+  // result ends in (br, bi). Calling it with re and im swapped computes the inverse DFT (also unnormalized).
+  bool run(float* ar, float* ai, float* br, float* bi, int w) const {
+    float *ir = ar, *ii = ai, *orr = br, *oi = bi;
+    int L = 1;
+    for (std::size_t s = 0; s < radix.size(); ++s) {
+      stage(ir, ii, orr, oi, n, L, radix[s], twr[s].data(), twi[s].data(), w);
+      std::swap(ir, orr);
+      std::swap(ii, oi);
+      L *= radix[s];
+    }
+    return ir == br || ir == bi;
+  }
+};
+
+// Smallest 2^a 3^b 5^c >= n.
+int niceSize(int n) {
+  for (int m = std::max(n, 1);; ++m) {
+    int k = m;
+    for (int p : {2, 3, 5})
+      while (k % p == 0) k /= p;
+    if (k == 1) return m;
+  }
+}
+
+// Interpolation kernels, as weights (and their derivatives in lattice units) of the S points
+// i - (S/2 - 1) .. i + S/2 around lattice coordinate q, i = floor(q), f = q - i. Both are interpolating
+// (W(0) = 1, W(integer) = 0) and C1; M4' (Monaghan) reproduces quadratics (3rd order), M6' reproduces
+// quartics (5th order), which is what lets h stay near delta on rough (random) vorticity.
+struct M4 {
+  static constexpr int S = 4;
+  static void weights(float f, float w[4]) {
+    const float g = 1.0f - f;
+    w[0] = -0.5f * f * g * g;
+    w[1] = 1.0f - 2.5f * f * f + 1.5f * f * f * f;
+    w[2] = 1.0f - 2.5f * g * g + 1.5f * g * g * g;
+    w[3] = -0.5f * f * f * g;
+  }
+  static void derivatives(float f, float d[4]) {
+    const float g = 1.0f - f;
+    d[0] = -0.5f * g * (1.0f - 3.0f * f);
+    d[1] = -5.0f * f + 4.5f * f * f;
+    d[2] = 5.0f * g - 4.5f * g * g;
+    d[3] = -0.5f * f * (2.0f - 3.0f * f);
+  }
+};
+
+struct M6 {
+  static constexpr int S = 6;
+  // W(x) for x >= 0 on [0,1), [1,2), [2,3), expanded; and W'(x).
+  static float a(float x) {
+    return 1.0f + x * x * (-5.0f / 4 + x * (-35.0f / 12 + x * (21.0f / 4 + x * (-25.0f / 12))));
+  }
+  static float b(float x) {
+    return -4.0f + x * (75.0f / 4 + x * (-245.0f / 8 + x * (545.0f / 24 + x * (-63.0f / 8 + x * (25.0f / 24)))));
+  }
+  static float c(float x) {
+    return 18.0f + x * (-153.0f / 4 + x * (255.0f / 8 + x * (-313.0f / 24 + x * (21.0f / 8 + x * (-5.0f / 24)))));
+  }
+  static float da(float x) { return x * (-5.0f / 2 + x * (-35.0f / 4 + x * (21.0f + x * (-125.0f / 12)))); }
+  static float db(float x) {
+    return 75.0f / 4 + x * (-245.0f / 4 + x * (545.0f / 8 + x * (-63.0f / 2 + x * (125.0f / 24))));
+  }
+  static float dc(float x) {
+    return -153.0f / 4 + x * (255.0f / 4 + x * (-313.0f / 8 + x * (21.0f / 2 + x * (-25.0f / 24))));
+  }
+  static void weights(float f, float w[6]) {
+    w[0] = c(f + 2.0f);
+    w[1] = b(f + 1.0f);
+    w[2] = a(f);
+    w[3] = a(1.0f - f);
+    w[4] = b(2.0f - f);
+    w[5] = c(3.0f - f);
+  }
+  static void derivatives(float f, float d[6]) {
+    d[0] = dc(f + 2.0f);
+    d[1] = db(f + 1.0f);
+    d[2] = da(f);
+    d[3] = -da(1.0f - f);
+    d[4] = -db(2.0f - f);
+    d[5] = -dc(3.0f - f);
+  }
+};
+
+// Base point i = floor(q) of an S-point stencil, clamped so the stencil stays inside n points.
+template <int S>
+inline int base(float q, int n) {
+  const float lo = float(S / 2 - 1), hi = float(n - 1 - S / 2);
+  return int(std::floor(q >= lo ? (q <= hi ? q : hi) : lo));  // clamp first; a NaN goes to lo
+}
+
+}  // namespace
+
+struct PoissonFft {
+  Plan x, y, z;                     // lengths n0 (complex half of the 2 n0 real line), 2 n1, 2 n2
+  std::vector<float> postR, postI;  // exp(-i pi k / n0), k = 0 .. n0: the real-FFT split twiddles
+  tbb::enumerable_thread_specific<std::vector<float>> scratch;
+  std::size_t scratchLen = 0;  // floats in each of the 4 scratch arrays
+  int n[3] = {0, 0, 0};
+
+  float* local() {
+    std::vector<float>& s = scratch.local();
+    if (s.size() < 4 * scratchLen) s.resize(4 * scratchLen);  // grows once per thread, then is reused
+    return s.data();
+  }
+
+  // One 1D transform along an axis for w adjacent columns starting at `base`, element stride `stride`:
+  // reads the first `readN` elements (the rest are known to be zero), writes back the first `writeN`.
+  void axis(const Plan& plan, float* re, float* im, std::size_t base, std::size_t stride, int w, int readN,
+            int writeN, bool inverse) {
+    float* s = local();
+    float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
+    for (int e = 0; e < plan.n; ++e) {
+      float* dr = ar + std::size_t(e) * w;
+      float* di = ai + std::size_t(e) * w;
+      if (e < readN) {
+        const float* srcR = re + base + std::size_t(e) * stride;
+        const float* srcI = im + base + std::size_t(e) * stride;
+        for (int b = 0; b < w; ++b) dr[b] = srcR[b], di[b] = srcI[b];
+      } else {
+        for (int b = 0; b < w; ++b) dr[b] = 0.0f, di[b] = 0.0f;
+      }
+    }
+    const bool inB = inverse ? plan.run(ai, ar, bi, br, w) : plan.run(ar, ai, br, bi, w);
+    const float* rr = inB ? br : ar;
+    const float* ri = inB ? bi : ai;
+    for (int e = 0; e < writeN; ++e) {
+      float* dstR = re + base + std::size_t(e) * stride;
+      float* dstI = im + base + std::size_t(e) * stride;
+      for (int b = 0; b < w; ++b) dstR[b] = rr[std::size_t(e) * w + b], dstI[b] = ri[std::size_t(e) * w + b];
+    }
+  }
+
+  // Real-to-complex 3D transform of the doubled grid whose lines (iy < rows, iz < planes) row(iy, iz, out)
+  // writes (2 n0 reals each); every other line is zero. Result: half spectrum in (re, im).
+  template <typename Row>
+  void forward(float* re, float* im, int rows, int planes, Row&& row) {
+    const int nx = n[0], My = 2 * n[1], Mz = 2 * n[2];
+    const std::size_t sx = std::size_t(nx) + 1;  // half-spectrum row length
+    const std::size_t lines = std::size_t(rows) * planes;
+    // x: pack each real line as nx complex z_m = x_2m + i x_2m+1, transform, split into X_0 .. X_nx.
+    parallel::forEach(0, (lines + kLanes - 1) / kLanes, [&](std::size_t t) {
+      float* s = local();
+      float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
+      const std::size_t l0 = t * kLanes;
+      const int w = int(std::min<std::size_t>(kLanes, lines - l0));
+      for (int b = 0; b < w; ++b) {
+        row(int((l0 + b) % rows), int((l0 + b) / rows), br);  // br is free until the transform runs
+        for (int m = 0; m < nx; ++m) {
+          ar[std::size_t(m) * w + b] = br[2 * m];
+          ai[std::size_t(m) * w + b] = br[2 * m + 1];
+        }
+      }
+      const bool inB = x.run(ar, ai, br, bi, w);
+      const float* zr = inB ? br : ar;
+      const float* zi = inB ? bi : ai;
+      for (int b = 0; b < w; ++b) {
+        const std::size_t iy = (l0 + b) % rows, iz = (l0 + b) / rows;
+        const std::size_t dst = sx * (iy + std::size_t(My) * iz);
+        for (int k = 0; k <= nx; ++k) {
+          const std::size_t a = std::size_t(k % nx) * w + b, m = std::size_t((nx - k) % nx) * w + b;
+          const float Ar = zr[a], Ai = zi[a], Br = zr[m], Bi = -zi[m];     // A = Z_k, B = conj Z_(n-k)
+          const float Er = 0.5f * (Ar + Br), Ei = 0.5f * (Ai + Bi);         // transform of the even samples
+          const float Or = 0.5f * (Ai - Bi), Oi = -0.5f * (Ar - Br);        // of the odd ones: -i (A - B) / 2
+          const float cr = postR[std::size_t(k)], ci = postI[std::size_t(k)];
+          re[dst + k] = Er + cr * Or - ci * Oi;
+          im[dst + k] = Ei + cr * Oi + ci * Or;
+        }
+      }
+    });
+    const std::size_t chunks = (sx + kLanes - 1) / kLanes;
+    auto width = [&](std::size_t t) { return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes)); };
+    // y: planes iz < planes only (the others are zero); rows >= `rows` are zero and not read.
+    parallel::forEach(0, std::size_t(planes) * chunks, [&](std::size_t t) {
+      axis(y, re, im, sx * My * (t / chunks) + (t % chunks) * kLanes, sx, width(t), rows, My, false);
+    });
+    // z: every column; planes >= `planes` are zero and not read.
+    parallel::forEach(0, std::size_t(My) * chunks, [&](std::size_t t) {
+      axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), planes, Mz, false);
+    });
+  }
+
+  // Inverse of forward() (times n0 * 2 n1 * 2 n2), keeping only the n0 x n1 x n2 corner, into `out`.
+  void inverse(float* re, float* im, float* out) {
+    const int nx = n[0], ny = n[1], nz = n[2], My = 2 * ny, Mz = 2 * nz;
+    const std::size_t sx = std::size_t(nx) + 1;
+    const std::size_t chunks = (sx + kLanes - 1) / kLanes;
+    auto width = [&](std::size_t t) { return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes)); };
+    parallel::forEach(0, std::size_t(My) * chunks, [&](std::size_t t) {
+      axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), Mz, nz, true);
+    });
+    parallel::forEach(0, std::size_t(nz) * chunks, [&](std::size_t t) {
+      axis(y, re, im, sx * My * (t / chunks) + (t % chunks) * kLanes, sx, width(t), My, ny, true);
+    });
+    const std::size_t lines = std::size_t(ny) * nz;
+    parallel::forEach(0, (lines + kLanes - 1) / kLanes, [&](std::size_t t) {
+      float* s = local();
+      float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
+      const std::size_t l0 = t * kLanes;
+      const int w = int(std::min<std::size_t>(kLanes, lines - l0));
+      for (int b = 0; b < w; ++b) {
+        const std::size_t src = sx * ((l0 + b) % ny + std::size_t(My) * ((l0 + b) / ny));
+        for (int k = 0; k < nx; ++k) {
+          const float a = re[src + k], bb = im[src + k], c = re[src + nx - k], d = im[src + nx - k];
+          const float Er = 0.5f * (a + c), Ei = 0.5f * (bb - d);  // (X_k + conj X_(n-k)) / 2
+          const float Dr = 0.5f * (a - c), Di = 0.5f * (bb + d);  // (X_k - conj X_(n-k)) / 2
+          const float cs = postR[std::size_t(k)], sn = -postI[std::size_t(k)];
+          const float Or = Dr * cs - Di * sn, Oi = Dr * sn + Di * cs;  // times exp(+i pi k / n)
+          ar[std::size_t(k) * w + b] = Er - Oi;                         // Z = E + i O
+          ai[std::size_t(k) * w + b] = Ei + Or;
+        }
+      }
+      const bool inB = x.run(ai, ar, bi, br, w);
+      const float* zr = inB ? br : ar;
+      const float* zi = inB ? bi : ai;
+      for (int b = 0; b < w; ++b) {
+        float* dst = out + std::size_t(nx) * (l0 + b);
+        for (int m = 0; 2 * m < nx; ++m) {
+          dst[2 * m] = zr[std::size_t(m) * w + b];
+          if (2 * m + 1 < nx) dst[2 * m + 1] = zi[std::size_t(m) * w + b];
+        }
+      }
+    });
+  }
+};
+
+PoissonSolver::PoissonSolver() : fft_(std::make_unique<PoissonFft>()) {}
+PoissonSolver::~PoissonSolver() = default;
+
+void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
+  PoissonFft& f = *fft_;
+  const bool reshape = nx != n_[0] || ny != n_[1] || nz != n_[2];
+  if (reshape) {
+    n_[0] = f.n[0] = nx;
+    n_[1] = f.n[1] = ny;
+    n_[2] = f.n[2] = nz;
+    const std::size_t real = std::size_t(nx) * ny * nz;
+    const std::size_t spec = std::size_t(nx + 1) * (2 * ny) * (2 * nz);
+    for (int c = 0; c < 3; ++c) {
+      grid_[c].resize(real);
+      re_[c].resize(spec);
+      im_[c].resize(spec);
+      kernel_[c].resize(spec);
+    }
+    f.x.build(nx);
+    f.y.build(2 * ny);
+    f.z.build(2 * nz);
+    f.postR.resize(std::size_t(nx) + 1);
+    f.postI.resize(std::size_t(nx) + 1);
+    for (int k = 0; k <= nx; ++k) {
+      f.postR[std::size_t(k)] = float(std::cos(std::numbers::pi * k / nx));
+      f.postI[std::size_t(k)] = float(-std::sin(std::numbers::pi * k / nx));
+    }
+    f.scratchLen = std::size_t(std::max({nx + 1, 2 * ny, 2 * nz})) * kLanes;
+  }
+  h_ = h;
+  delta_ = delta;
+  if (!reshape && h == kernelH_ && delta == kernelDelta_) return;
+  kernelH_ = h;
+  kernelDelta_ = delta;
+
+  // Kernel spectra: K_b(d) = dG/dx_b = -d_b h / (4 pi (|d h|^2 + delta^2)^(3/2)) at lattice offset d, laid out
+  // periodically on the doubled grid. Offset -n (index n) is never needed between points of the n-point grid;
+  // zeroing it keeps K exactly odd, so its spectrum is purely imaginary and only that part is stored.
+  const double scale = 1.0 / (double(nx) * (2 * ny) * (2 * nz));  // the inverse passes are unnormalized
+  const double d2 = double(delta) * delta, hh = h;
+  for (int b = 0; b < 3; ++b) {
+    f.forward(re_[0].data(), im_[0].data(), 2 * ny, 2 * nz, [&](int iy, int iz, float* out) {
+      const int dy = iy < ny ? iy : iy - 2 * ny, dz = iz < nz ? iz : iz - 2 * nz;
+      for (int ix = 0; ix < 2 * nx; ++ix) {
+        const int dx = ix < nx ? ix : ix - 2 * nx;
+        const double rx = dx * hh, ry = dy * hh, rz = dz * hh;
+        const double q = rx * rx + ry * ry + rz * rz + d2;
+        const double comp = b == 0 ? rx : b == 1 ? ry : rz;
+        const bool edge = ix == nx || iy == ny || iz == nz;
+        out[ix] = edge || !(q > 0.0) ? 0.0f : float(-comp / (4.0 * std::numbers::pi * q * std::sqrt(q)) * scale);
+      }
+    });
+    std::copy(im_[0].begin(), im_[0].end(), kernel_[b].begin());
+  }
+}
+
+template <class Kern>
+void PoissonSolver::splat(const Vortons& s) {
+  constexpr int S = Kern::S, lo = S / 2 - 1;  // the stencil is base - lo .. base + S/2
+  const int nx = n_[0], ny = n_[1], nz = n_[2];
+  const std::size_t n = s.size();
+  const float invH = 1.0f / h_;
+  bucket_.resize(n);
+  parallel::forEach(
+      0, n, [&](std::size_t j) { bucket_[j] = base<S>((s.position[j].z - origin_.z) * invH, nz); }, 4096);
+  // Counting sort by base z point (stable: ascending vorton index within a bucket).
+  bucketStart_.assign(std::size_t(nz) + 1, 0);
+  for (std::size_t j = 0; j < n; ++j) ++bucketStart_[std::size_t(bucket_[j]) + 1];
+  for (int k = 0; k < nz; ++k) bucketStart_[std::size_t(k) + 1] += bucketStart_[std::size_t(k)];
+  order_.resize(n);
+  for (std::size_t j = 0; j < n; ++j) order_[bucketStart_[std::size_t(bucket_[j])]++] = std::uint32_t(j);
+  for (int k = nz; k > 0; --k) bucketStart_[std::size_t(k)] = bucketStart_[std::size_t(k) - 1];
+  bucketStart_[0] = 0;
+
+  // Plane k gathers the vortons whose stencil reaches it, in a fixed order: no races, thread-independent sums.
+  parallel::forEach(0, std::size_t(nz), [&](std::size_t kk) {
+    const int k = int(kk);
+    const std::size_t plane = std::size_t(nx) * ny;
+    float* gx = grid_[0].data() + plane * kk;
+    float* gy = grid_[1].data() + plane * kk;
+    float* gz = grid_[2].data() + plane * kk;
+    std::fill(gx, gx + plane, 0.0f);
+    std::fill(gy, gy + plane, 0.0f);
+    std::fill(gz, gz + plane, 0.0f);
+    for (int c = std::max(lo, k - S / 2); c <= std::min(nz - 1 - S / 2, k + lo); ++c) {
+      for (std::uint32_t o = bucketStart_[std::size_t(c)]; o < bucketStart_[std::size_t(c) + 1]; ++o) {
+        const std::uint32_t j = order_[o];
+        const glm::vec3 q = (s.position[j] - origin_) * invH;
+        const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny);
+        float wx[S], wy[S], wz[S];
+        Kern::weights(q.x - float(bx), wx);
+        Kern::weights(q.y - float(by), wy);
+        Kern::weights(q.z - float(c), wz);
+        const glm::vec3 str = s.vorticity[j] * (s.volume[j] * wz[k - c + lo]);
+        for (int b = 0; b < S; ++b) {
+          const std::size_t row = std::size_t(nx) * std::size_t(by - lo + b) + std::size_t(bx - lo);
+          const glm::vec3 sb = str * wy[b];
+          for (int a = 0; a < S; ++a) {
+            gx[row + a] += sb.x * wx[a];
+            gy[row + a] += sb.y * wx[a];
+            gz[row + a] += sb.z * wx[a];
+          }
+        }
+      }
+    }
+  });
+}
+
+template <class Kern>
+void PoissonSolver::interpolate(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
+                                std::span<glm::mat3> gradient) const {
+  constexpr int S = Kern::S, lo = S / 2 - 1;
+  const bool withGradient = !gradient.empty();
+  const int nx = n_[0], ny = n_[1], nz = n_[2];
+  const float invH = 1.0f / h_;
+  const float *ux = grid_[0].data(), *uy = grid_[1].data(), *uz = grid_[2].data();
+  parallel::forEach(
+      0, at.size(),
+      [&](std::size_t i) {
+        const glm::vec3 q = (at[i] - origin_) * invH;
+        const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny), bz = base<S>(q.z, nz);
+        float wx[S], wy[S], wz[S];
+        Kern::weights(q.x - float(bx), wx);
+        Kern::weights(q.y - float(by), wy);
+        Kern::weights(q.z - float(bz), wz);
+        auto row = [&](int b, int c) {
+          return std::size_t(nx) * (std::size_t(by - lo + b) + std::size_t(ny) * std::size_t(bz - lo + c)) +
+                 std::size_t(bx - lo);
+        };
+        if (!withGradient) {
+          glm::vec3 u(0.0f);
+          for (int c = 0; c < S; ++c)
+            for (int b = 0; b < S; ++b) {
+              const std::size_t r = row(b, c);
+              float sx = 0.0f, sy = 0.0f, sz = 0.0f;
+              for (int a = 0; a < S; ++a) {
+                sx += wx[a] * ux[r + a];
+                sy += wx[a] * uy[r + a];
+                sz += wx[a] * uz[r + a];
+              }
+              u += (wy[b] * wz[c]) * glm::vec3(sx, sy, sz);
+            }
+          velocity[i] = u;
+          return;
+        }
+        float dx[S], dy[S], dz[S];
+        Kern::derivatives(q.x - float(bx), dx);
+        Kern::derivatives(q.y - float(by), dy);
+        Kern::derivatives(q.z - float(bz), dz);
+        glm::vec3 u(0.0f), gx(0.0f), gy(0.0f), gz(0.0f);  // gx = du/dx etc. (in lattice units until the end)
+        for (int c = 0; c < S; ++c)
+          for (int b = 0; b < S; ++b) {
+            const std::size_t r = row(b, c);
+            glm::vec3 v(0.0f), vd(0.0f);  // the row interpolated, and its x derivative
+            for (int a = 0; a < S; ++a) {
+              const glm::vec3 p(ux[r + a], uy[r + a], uz[r + a]);
+              v += wx[a] * p;
+              vd += dx[a] * p;
+            }
+            u += (wy[b] * wz[c]) * v;
+            gx += (wy[b] * wz[c]) * vd;
+            gy += (dy[b] * wz[c]) * v;
+            gz += (wy[b] * dz[c]) * v;
+          }
+        velocity[i] = u;
+        gradient[i] = glm::mat3(gx * invH, gy * invH, gz * invH);
+      },
+      256);
+}
+
+void PoissonSolver::solve() {
+  PoissonFft& f = *fft_;
+  const int nx = n_[0], ny = n_[1], nz = n_[2];
+  for (int c = 0; c < 3; ++c) {
+    const float* g = grid_[c].data();
+    f.forward(re_[c].data(), im_[c].data(), ny, nz, [&](int iy, int iz, float* out) {
+      const float* src = g + std::size_t(nx) * (std::size_t(iy) + std::size_t(ny) * iz);
+      std::copy(src, src + nx, out);
+      std::fill(out + nx, out + 2 * nx, 0.0f);
+    });
+  }
+  // u^ = sum_b (i kappa_b) e_b x S^: the curl of G * S, with G's gradient spectra i kappa_b.
+  const std::size_t spec = re_[0].size();
+  parallel::forRange(
+      0, spec,
+      [&](std::size_t b0, std::size_t e0) {
+        float *r0 = re_[0].data(), *r1 = re_[1].data(), *r2 = re_[2].data();
+        float *i0 = im_[0].data(), *i1 = im_[1].data(), *i2 = im_[2].data();
+        const float *k0 = kernel_[0].data(), *k1 = kernel_[1].data(), *k2 = kernel_[2].data();
+        for (std::size_t i = b0; i < e0; ++i) {
+          const float pxr = k1[i] * r2[i] - k2[i] * r1[i], pxi = k1[i] * i2[i] - k2[i] * i1[i];
+          const float pyr = k2[i] * r0[i] - k0[i] * r2[i], pyi = k2[i] * i0[i] - k0[i] * i2[i];
+          const float pzr = k0[i] * r1[i] - k1[i] * r0[i], pzi = k0[i] * i1[i] - k1[i] * i0[i];
+          r0[i] = -pxi, i0[i] = pxr;  // times i
+          r1[i] = -pyi, i1[i] = pyr;
+          r2[i] = -pzi, i2[i] = pzr;
+        }
+      },
+      8192);
+  for (int c = 0; c < 3; ++c) f.inverse(re_[c].data(), im_[c].data(), grid_[c].data());
+}
+
+namespace {
+struct Extent {
+  glm::vec3 lo{INFINITY}, hi{-INFINITY};
+  double weight = 0.0, weightedRadius = 0.0, radius = 0.0;
+  bool finite = true;
+};
+Extent merge(const Extent& a, const Extent& b) {
+  return {glm::min(a.lo, b.lo), glm::max(a.hi, b.hi), a.weight + b.weight, a.weightedRadius + b.weightedRadius,
+          a.radius + b.radius, a.finite && b.finite};
+}
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+}  // namespace
+
+void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
+                                    std::span<glm::mat3> gradient) {
+  if (src.empty()) {
+    std::fill(velocity.begin(), velocity.end(), glm::vec3(0.0f));
+    std::fill(gradient.begin(), gradient.end(), glm::mat3(0.0f));
+    return;
+  }
+  if (at.empty()) return;
+
+  // Source box, core radius (strength-weighted mean, plain mean if there is no vorticity) and target box.
+  const Extent s = parallel::reduce(
+      0, src.size(), Extent{},
+      [&](std::size_t b, std::size_t e) {
+        Extent x;
+        for (std::size_t j = b; j < e; ++j) {
+          const glm::vec3& p = src.position[j];
+          x.finite = x.finite && finite(p);
+          x.lo = glm::min(x.lo, p);
+          x.hi = glm::max(x.hi, p);
+          const double w = double(glm::length(src.vorticity[j])) * src.volume[j];
+          x.weight += w;
+          x.weightedRadius += w * src.radius[j];
+          x.radius += src.radius[j];
+        }
+        return x;
+      },
+      merge);
+  const Extent t = parallel::reduce(
+      0, at.size(), s,
+      [&](std::size_t b, std::size_t e) {
+        Extent x;
+        for (std::size_t i = b; i < e; ++i) {
+          x.finite = x.finite && finite(at[i]);
+          x.lo = glm::min(x.lo, at[i]);
+          x.hi = glm::max(x.hi, at[i]);
+        }
+        return x;
+      },
+      merge);
+  if (!t.finite) throw NonFiniteError("poisson velocity: a vorton or target position is not finite");
+  const double delta = s.weight > 0.0 ? s.weightedRadius / s.weight : s.radius / double(src.size());
+  const double h = options_.gridSpacing > 0.0f ? double(options_.gridSpacing) : kAutoSpacing * delta;
+  if (!(h > 0.0))
+    throw InputError(describe("", "velocity.grid_spacing",
+                              "the vortons have zero core radius, so the poisson grid spacing cannot be automatic; "
+                              "set it"));
+
+  // Grid over sources and targets plus padding (the stencil reaches points_ / 2 points out).
+  const int pad = std::max(options_.gridPadding, points_ / 2 + 1);
+  int dims[3];
+  double padded = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double cells = std::ceil((double(t.hi[a]) - double(t.lo[a])) / h);
+    const double need = cells + 1.0 + 2.0 * pad;
+    dims[a] = need < 1e6 ? niceSize(std::max(int(need), 8)) : 1 << 21;
+    padded *= 2.0 * dims[a];
+  }
+  if (padded > double(kMaxPaddedPoints))
+    throw InputError(describe("", "velocity.grid_spacing",
+                              "the poisson grid would need " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                                  "x" + std::to_string(dims[2]) + " points (doubled for the open boundary: over 2^26); "
+                                  "increase velocity.grid_spacing (now " + std::to_string(h) + " m)"));
+  for (int a = 0; a < 3; ++a)
+    origin_[a] = float(0.5 * (double(t.lo[a]) + double(t.hi[a])) - 0.5 * h * (dims[a] - 1));
+  prepare(dims[0], dims[1], dims[2], float(h), float(delta));
+
+  if (points_ == 4) {
+    splat<M4>(src);
+    solve();
+    interpolate<M4>(at, velocity, gradient);
+  } else {
+    splat<M6>(src);
+    solve();
+    interpolate<M6>(at, velocity, gradient);
+  }
+}
+
+}  // namespace eddy

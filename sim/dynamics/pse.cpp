@@ -1,0 +1,124 @@
+#include "sim/dynamics/pse.h"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+
+namespace eddy {
+namespace {
+
+constexpr std::size_t kGrain = 256;
+
+void check(std::size_t n, std::size_t volumes, std::size_t qs, std::size_t outs, const CellList& cells,
+           float nu, float epsilon, float cutoffRatio) {
+  if (volumes != n || qs != n || outs != n || cells.size() != n)
+    throw InputError("pse: positions (" + std::to_string(n) + "), volumes, field, output and cell list (" +
+                     std::to_string(cells.size()) + ") must have the same length");
+  if (!(epsilon > 0.0f) || !(nu >= 0.0f) || !(cutoffRatio > 0.0f))
+    throw InputError("pse: need epsilon > 0, nu >= 0 and cutoffRatio > 0");
+}
+
+// The kernel pieces shared by every pair: eta_eps(r) * nu / eps^2 = scale * exp(-r2 * invEps2).
+struct Kernel {
+  float invEps2, scale, cutoff;
+  Kernel(float nu, float eps, float cutoffRatio)
+      : invEps2(1.0f / (eps * eps)),
+        scale(float(double(nu) / (double(eps) * eps) * pseKernelConstant(cutoffRatio) /
+                    (double(eps) * eps * eps))),
+        cutoff(cutoffRatio * eps) {}
+};
+
+// Gather over the cell list in slot order: packed[s] = (q, V) of the point in slot s. Out-of-order writes to
+// dqdt[order[s]] touch distinct elements.
+template <typename Packed, typename Store>
+void gather(const CellList& cells, const std::vector<Packed>& packed, const Kernel& k, Store&& store) {
+  const auto order = cells.order();
+  const auto pos = cells.sortedPositions();
+  parallel::forRange(
+      0, cells.size(),
+      [&](std::size_t b, std::size_t e) {
+        for (std::size_t s = b; s < e; ++s) {
+          const Packed pi = packed[s];
+          decltype(pi.q) acc{0.0f};
+          cells.forEachNeighborSlot(pos[s], k.cutoff, [&](std::uint32_t t, float r2) {
+            const Packed& pj = packed[t];
+            acc += (pj.q - pi.q) * (pj.v * std::exp(-r2 * k.invEps2));
+          });
+          store(order[s], acc * k.scale);
+        }
+      },
+      kGrain);
+}
+
+struct PackedVec {
+  glm::vec3 q;
+  float v;
+};
+struct PackedScalar {
+  float q;
+  float v;
+};
+
+}  // namespace
+
+double pseKernelConstant(float cutoffRatio) {
+  const double c = cutoffRatio;
+  const double inside = std::erf(c) - 8.0 / (3.0 * std::sqrt(std::numbers::pi)) * std::exp(-c * c) *
+                                          (0.5 * c * c * c + 0.75 * c);
+  return 4.0 / (std::pow(std::numbers::pi, 1.5) * inside);
+}
+
+void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const glm::vec3> q,
+              const CellList& cells, float nu, float epsilon, std::span<glm::vec3> dqdt, float cutoffRatio) {
+  const std::size_t n = x.size();
+  check(n, volume.size(), q.size(), dqdt.size(), cells, nu, epsilon, cutoffRatio);
+  if (n == 0) return;
+  const auto order = cells.order();
+  std::vector<PackedVec> packed(n);
+  parallel::forEach(0, n, [&](std::size_t s) { packed[s] = {q[order[s]], volume[order[s]]}; }, 4096);
+  gather(cells, packed, Kernel(nu, epsilon, cutoffRatio),
+         [&](std::uint32_t i, const glm::vec3& r) { dqdt[i] = r; });
+}
+
+void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const float> q,
+              const CellList& cells, float nu, float epsilon, std::span<float> dqdt, float cutoffRatio) {
+  const std::size_t n = x.size();
+  check(n, volume.size(), q.size(), dqdt.size(), cells, nu, epsilon, cutoffRatio);
+  if (n == 0) return;
+  const auto order = cells.order();
+  std::vector<PackedScalar> packed(n);
+  parallel::forEach(0, n, [&](std::size_t s) { packed[s] = {q[order[s]], volume[order[s]]}; }, 4096);
+  gather(cells, packed, Kernel(nu, epsilon, cutoffRatio), [&](std::uint32_t i, float r) { dqdt[i] = r; });
+}
+
+float pseMaxRate(std::span<const glm::vec3> x, std::span<const float> volume, const CellList& cells, float nu,
+                 float epsilon, float cutoffRatio) {
+  const std::size_t n = x.size();
+  check(n, volume.size(), n, n, cells, nu, epsilon, cutoffRatio);
+  if (n < 2) return 0.0f;
+  const Kernel k(nu, epsilon, cutoffRatio);
+  const auto order = cells.order();
+  const auto pos = cells.sortedPositions();
+  return parallel::reduce(
+      0, n, 0.0f,
+      [&](std::size_t b, std::size_t e) {
+        float m = 0.0f;
+        for (std::size_t s = b; s < e; ++s) {
+          float sum = 0.0f;
+          cells.forEachNeighborSlot(pos[s], k.cutoff, [&](std::uint32_t t, float r2) {
+            if (t != s) sum += volume[order[t]] * std::exp(-r2 * k.invEps2);
+          });
+          m = std::max(m, sum * k.scale);
+        }
+        return m;
+      },
+      [](float a, float b) { return std::max(a, b); }, 1024);
+}
+
+}  // namespace eddy

@@ -1,0 +1,223 @@
+#include "sim/dynamics/remesh.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <string>
+#include <tuple>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+
+namespace eddy {
+namespace {
+
+// Per sorted slot: lattice coordinate and the fields (content = field * volume is formed in double, exactly).
+struct Source {
+  glm::dvec3 u;
+  glm::vec3 omega;
+  float volume, rho, temp, fuel;
+};
+
+struct Maxima {
+  float omega = 0.0f, rho = 0.0f, temp = 0.0f, fuel = 0.0f;
+};
+
+struct Dropped {
+  glm::dvec3 strength{0.0};
+  double density = 0.0;
+};
+
+inline float at(const std::vector<float>& v, std::size_t i) { return i < v.size() ? v[i] : 0.0f; }
+
+bool lexLess(const glm::ivec3& a, const glm::ivec3& b) {
+  return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
+}
+
+// dst = src dilated by a window of 4 along `axis`: dst[n] = OR src[n-3..n]; dst is 3 longer on that axis.
+void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis, std::vector<unsigned char>& dst) {
+  glm::ivec3 out = dims;
+  out[axis] += 3;
+  dst.assign(std::size_t(out.x) * out.y * out.z, 0);
+  parallel::forEach(
+      0, std::size_t(out.z),
+      [&](std::size_t zz) {
+        const int z = int(zz);
+        for (int y = 0; y < out.y; ++y)
+          for (int x = 0; x < out.x; ++x) {
+            const glm::ivec3 p(x, y, z);
+            unsigned char m = 0;
+            for (int d = 0; d <= 3 && !m; ++d) {
+              glm::ivec3 q = p;
+              q[axis] -= d;
+              if (q[axis] < 0 || q[axis] >= dims[axis]) continue;
+              m = src[std::size_t(q.x) + std::size_t(dims.x) * (std::size_t(q.y) + std::size_t(dims.y) * q.z)];
+            }
+            dst[std::size_t(x) + std::size_t(out.x) * (std::size_t(y) + std::size_t(out.y) * zz)] = m;
+          }
+      },
+      1);
+}
+
+}  // namespace
+
+RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, Vortons& out) {
+  const float h = settings.spacing;
+  if (!(h > 0.0f) || !std::isfinite(h))
+    throw InputError("remesh: spacing must be positive and finite, got " + std::to_string(h));
+  if (!(settings.dropThreshold >= 0.0f)) throw InputError("remesh: dropThreshold must be >= 0");
+  RemeshStats stats;
+  const std::size_t n = in.size();
+  stats.input = n;
+  out.clear();
+  if (n == 0) return stats;
+
+  cells_.build(in.position, h, settings.origin);
+  const auto order = cells_.order();
+
+  std::vector<Source> src(n);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t s) {
+        const std::size_t i = order[s];
+        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i], in.volume[i], at(in.densityExcess, i),
+                  at(in.temperature, i), at(in.fuel, i)};
+      },
+      4096);
+  const Maxima mx = parallel::reduce(
+      0, n, Maxima{},
+      [&](std::size_t b, std::size_t e) {
+        Maxima m;
+        for (std::size_t s = b; s < e; ++s) {
+          m.omega = std::max(m.omega, glm::length(src[s].omega));
+          m.rho = std::max(m.rho, std::abs(src[s].rho));
+          m.temp = std::max(m.temp, std::abs(src[s].temp));
+          m.fuel = std::max(m.fuel, std::abs(src[s].fuel));
+        }
+        return m;
+      },
+      [](const Maxima& a, const Maxima& b) {
+        return Maxima{std::max(a.omega, b.omega), std::max(a.rho, b.rho), std::max(a.temp, b.temp),
+                      std::max(a.fuel, b.fuel)};
+      });
+
+  // The nodes within reach of some particle (a particle in cell c reaches nodes c-1 .. c+2 per axis), in
+  // ascending (z, y, x) order in both layouts.
+  nodes_.clear();
+  if (!cells_.hashed()) {
+    const glm::ivec3 lo = cells_.boxLo(), d = cells_.boxDims();
+    mask_.assign(std::size_t(d.x) * d.y * d.z, 0);
+    parallel::forEach(
+        0, n,
+        [&](std::size_t s) {
+          const glm::ivec3 c = CellList::cellOfLattice(src[s].u) - lo;
+          const std::size_t k = std::size_t(c.x) + std::size_t(d.x) * (std::size_t(c.y) + std::size_t(d.y) * c.z);
+          std::atomic_ref<unsigned char>(mask_[k]).store(1, std::memory_order_relaxed);
+        },
+        4096);
+    std::vector<unsigned char> a;
+    dilate(mask_, d, 0, tmp_);
+    dilate(tmp_, d + glm::ivec3(3, 0, 0), 1, a);
+    dilate(a, d + glm::ivec3(3, 3, 0), 2, tmp_);
+    const glm::ivec3 nd = d + 3, nlo = lo - 1;
+    const std::size_t plane = std::size_t(nd.x) * nd.y;
+    std::vector<std::size_t> start(std::size_t(nd.z) + 1, 0);
+    parallel::forEach(0, std::size_t(nd.z), [&](std::size_t z) {
+      start[z + 1] = std::size_t(std::count(tmp_.begin() + z * plane, tmp_.begin() + (z + 1) * plane, 1));
+    });
+    for (int z = 0; z < nd.z; ++z) start[z + 1] += start[z];
+    nodes_.resize(start.back());
+    parallel::forEach(0, std::size_t(nd.z), [&](std::size_t z) {
+      std::size_t o = start[z];
+      for (int y = 0; y < nd.y; ++y)
+        for (int x = 0; x < nd.x; ++x)
+          if (tmp_[z * plane + std::size_t(y) * nd.x + x]) nodes_[o++] = nlo + glm::ivec3(x, y, int(z));
+    });
+  } else {
+    nodes_.resize(64 * n);
+    parallel::forEach(
+        0, n,
+        [&](std::size_t s) {
+          const glm::ivec3 c = CellList::cellOfLattice(src[s].u);
+          std::size_t o = 64 * s;
+          for (int z = -1; z <= 2; ++z)
+            for (int y = -1; y <= 2; ++y)
+              for (int x = -1; x <= 2; ++x) nodes_[o++] = c + glm::ivec3(x, y, z);
+        },
+        1024);
+    std::sort(nodes_.begin(), nodes_.end(), lexLess);
+    nodes_.erase(std::unique(nodes_.begin(), nodes_.end()), nodes_.end());
+  }
+  const std::size_t m = nodes_.size();
+  stats.nodes = m;
+
+  // Gather: each node sums its 4x4x4 cells in a fixed order, in double.
+  const double invCell = 1.0 / (double(h) * h * h);
+  omega_.resize(m);
+  rho_.resize(m);
+  temp_.resize(m);
+  fuel_.resize(m);
+  parallel::forEach(
+      0, m,
+      [&](std::size_t q) {
+        const glm::ivec3 k = nodes_[q];
+        glm::dvec3 w(0.0);
+        double r = 0.0, t = 0.0, f = 0.0;
+        for (int z = k.z - 2; z <= k.z + 1; ++z)
+          for (int y = k.y - 2; y <= k.y + 1; ++y)
+            for (int x = k.x - 2; x <= k.x + 1; ++x)
+              cells_.forEachInCell(glm::ivec3(x, y, z), [&](std::uint32_t s) {
+                const Source& p = src[s];
+                const double wt = m4prime(p.u.x - k.x) * m4prime(p.u.y - k.y) * m4prime(p.u.z - k.z) * p.volume;
+                w += wt * glm::dvec3(p.omega);
+                r += wt * p.rho;
+                t += wt * p.temp;
+                f += wt * p.fuel;
+              });
+        omega_[q] = glm::vec3(w * invCell);
+        rho_[q] = float(r * invCell);
+        temp_[q] = float(t * invCell);
+        fuel_[q] = float(f * invCell);
+      },
+      256);
+
+  const float thr = settings.dropThreshold;
+  keep_.resize(m);
+  parallel::forEach(
+      0, m,
+      [&](std::size_t q) {
+        keep_[q] = glm::length(omega_[q]) > thr * mx.omega || std::abs(rho_[q]) > thr * mx.rho ||
+                   std::abs(temp_[q]) > thr * mx.temp || std::abs(fuel_[q]) > thr * mx.fuel;
+      },
+      4096);
+  const double cellVolume = double(h) * h * h;
+  const Dropped dropped = parallel::reduce(
+      0, m, Dropped{},
+      [&](std::size_t b, std::size_t e) {
+        Dropped d;
+        for (std::size_t q = b; q < e; ++q)
+          if (!keep_[q]) {
+            d.strength += glm::dvec3(omega_[q]) * cellVolume;
+            d.density += double(rho_[q]) * cellVolume;
+          }
+        return d;
+      },
+      [](const Dropped& a, const Dropped& b) { return Dropped{a.strength + b.strength, a.density + b.density}; });
+  stats.droppedStrength = dropped.strength;
+  stats.droppedDensity = dropped.density;
+
+  const std::size_t kept = std::size_t(std::count(keep_.begin(), keep_.end(), 1));
+  out.reserve(kept);
+  const glm::dvec3 o(settings.origin);
+  const float volume = float(cellVolume);
+  for (std::size_t q = 0; q < m; ++q) {
+    if (!keep_[q]) continue;
+    out.add(glm::vec3(o + glm::dvec3(nodes_[q]) * double(h)), omega_[q], h, volume, rho_[q]);
+    out.temperature.back() = temp_[q];
+    out.fuel.back() = fuel_[q];
+  }
+  stats.kept = kept;
+  return stats;
+}
+
+}  // namespace eddy

@@ -1,0 +1,64 @@
+// Remeshing: redistributes vortons onto a cubic lattice with the M4' kernel (Monaghan 1985), tensor product
+//   W(x) = M4'(ux) M4'(uy) M4'(uz),  u = (x_p - x_k) / h,
+//   M4'(u) = 1 - 5/2 u^2 + 3/2 |u|^3 (|u| < 1),  1/2 (2 - |u|)^2 (1 - |u|) (1 <= |u| < 2),  0 otherwise,
+// which reproduces polynomials up to degree 2: sum_k W = 1, sum_k x_k W = x_p, sum_k x_k x_k^T W = x_p x_p^T,
+// so total strength sum omega V, its first moments (linear impulse) and second moments are conserved exactly
+// (up to round-off and the strength of the lattice particles dropped by the threshold).
+// Each field is carried as its content: node k gets omega_k h^3 = sum_p W omega_p V_p, and likewise density
+// excess, temperature and fuel (content q V). Output vortons sit on the nodes x_k = origin + k h with
+// radius h and volume h^3, age 0. A node is kept when some field exceeds dropThreshold times that field's
+// largest |value| over the input (|omega| for vorticity); the rest are dropped.
+//
+// Inputs: vortons (SI units as in vortons.h), spacing h (m), lattice origin (m). Output: a new Vortons, in
+// lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) plus O(box) for a compact particle cloud
+// (dense lattice box) or O(64 N log N) when the cloud is spread far apart (sparse node list); parallel and
+// deterministic (identical results for any thread count and for both layouts). Buffers are reused.
+#pragma once
+
+#include <cstddef>
+
+#include <glm/vec3.hpp>
+
+#include "sim/neighbors/cell_list.h"
+#include "sim/vortons.h"
+
+namespace eddy {
+
+struct RemeshSettings {
+  float spacing = 0.0f;           // h, m; must be > 0
+  glm::vec3 origin{0.0f};         // a lattice node, m
+  float dropThreshold = 1e-4f;    // relative to each field's input maximum; 0 keeps every non-zero node
+};
+
+struct RemeshStats {
+  std::size_t input = 0;        // vortons in
+  std::size_t nodes = 0;        // lattice nodes touched by some kernel
+  std::size_t kept = 0;         // vortons out
+  glm::dvec3 droppedStrength{0.0};  // sum of omega h^3 over dropped nodes, m^3/s
+  double droppedDensity = 0.0;      // sum of density excess h^3 over dropped nodes, kg
+};
+
+// M4' weight of a lattice offset u (in spacings).
+inline double m4prime(double u) {
+  u = u < 0.0 ? -u : u;
+  if (u < 1.0) return 1.0 - 2.5 * u * u + 1.5 * u * u * u;
+  if (u < 2.0) return 0.5 * (2.0 - u) * (2.0 - u) * (1.0 - u);
+  return 0.0;
+}
+
+class Remesher {
+ public:
+  RemeshStats remesh(const Vortons& in, const RemeshSettings& settings, Vortons& out);
+  // Forwarded to the internal cell list; tests lower it to force the sparse layout.
+  void setMaxDenseCells(std::size_t cells) { cells_.setMaxDenseCells(cells); }
+
+ private:
+  CellList cells_;
+  std::vector<glm::ivec3> nodes_;
+  std::vector<unsigned char> mask_, tmp_;
+  std::vector<glm::vec3> omega_;
+  std::vector<float> rho_, temp_, fuel_;
+  std::vector<unsigned char> keep_;
+};
+
+}  // namespace eddy

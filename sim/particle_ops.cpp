@@ -1,0 +1,216 @@
+#include "sim/particle_ops.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "engine/scene.h"
+
+namespace eddy {
+namespace {
+
+constexpr double kMaxRate = 1e8;
+constexpr int kMaxCount = 10'000'000;
+
+float uniform(std::mt19937_64& rng, float lo, float hi) {
+  // 24 random bits -> [0, 1): the same on every platform, unlike std::uniform_real_distribution.
+  const float u = float(rng() >> 40) * (1.0f / 16777216.0f);
+  return lo + (hi - lo) * u;
+}
+
+float spread(std::mt19937_64& rng, float base, float s) { return s > 0.0f ? base + uniform(rng, -s, s) : base; }
+
+ParticleTarget readTarget(FieldReader& r) {
+  return r.text("target", {"tracers", "vortons"}, std::string("tracers")) == "vortons" ? ParticleTarget::Vortons
+                                                                                        : ParticleTarget::Tracers;
+}
+
+void basis(const glm::vec3& axis, glm::vec3& e1, glm::vec3& e2) {
+  const glm::vec3 helper = std::abs(axis.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+  e1 = glm::normalize(glm::cross(helper, axis));
+  e2 = glm::cross(axis, e1);
+}
+
+}  // namespace
+
+void ParticleOps::load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed) {
+  ops_.clear();
+  for (std::size_t n = 0; n < operations.size(); ++n) {
+    const std::string prefix = "operations[" + std::to_string(n) + "]";
+    FieldReader r(operations[n], file, prefix);
+    Op op;
+    op.rng.seed(seed * 1000003u + n);
+    const std::string type = r.text("type", {"emit", "kill_age", "wind", "jet"});
+    if (type == "emit") {
+      op.kind = Kind::Emit;
+      op.target = readTarget(r);
+      op.rate = r.number("rate", 0.0, kMaxRate, 0.0, "1/s");
+      op.count = r.integer("count", 0, kMaxCount, 0);
+      const std::string shape = r.text("shape", {"sphere", "box", "disc"}, std::string("sphere"));
+      op.shape = shape == "box" ? Shape::Box : shape == "disc" ? Shape::Disc : Shape::Sphere;
+      op.center = r.vec3("center", -1e4, 1e4, glm::vec3(0.0f), "m");
+      op.radius = float(r.number("radius", 0.0, 1e4, 0.1, "m"));
+      op.size = r.vec3("size", 0.0, 1e4, glm::vec3(0.2f), "m");
+      const glm::vec3 axis = r.vec3("axis", -1.0, 1.0, glm::vec3(0, 1, 0));
+      if (glm::length(axis) < 1e-6f) throw InputError(describe(file, prefix + ".axis", "must not be zero"));
+      op.axis = glm::normalize(axis);
+      if (const nlohmann::json* t = r.raw("template")) {
+        FieldReader tr(*t, file, prefix + ".template");
+        op.vorticity = tr.vec3("vorticity", -1e6, 1e6, glm::vec3(0.0f), "1/s");
+        op.density = float(tr.number("density_excess", -1e5, 1e5, 0.0, "kg/m^3"));
+        op.core = float(tr.number("core_radius", 1e-5, 1e3, 0.05, "m"));
+        op.temperature = float(tr.number("temperature", -1e4, 1e4, 0.0, "K"));
+        op.fuel = float(tr.number("fuel", 0.0, 1.0, 0.0));
+        tr.finish();
+      }
+      if (const nlohmann::json* s = r.raw("spread")) {
+        FieldReader sr(*s, file, prefix + ".spread");
+        op.vorticitySpread = sr.vec3("vorticity", 0.0, 1e6, glm::vec3(0.0f), "1/s");
+        op.densitySpread = float(sr.number("density_excess", 0.0, 1e5, 0.0, "kg/m^3"));
+        op.coreSpread = float(sr.number("core_radius", 0.0, 1e3, 0.0, "m"));
+        op.temperatureSpread = float(sr.number("temperature", 0.0, 1e4, 0.0, "K"));
+        op.fuelSpread = float(sr.number("fuel", 0.0, 1.0, 0.0));
+        sr.finish();
+        if (op.coreSpread >= op.core) {
+          throw InputError(describe(file, prefix + ".spread.core_radius", "must be smaller than template.core_radius"));
+        }
+      }
+    } else if (type == "kill_age") {
+      op.kind = Kind::KillAge;
+      op.target = readTarget(r);
+      op.maxAge = float(r.number("max_age", 0.0, 1e9, std::nullopt, "s"));
+    } else if (type == "wind") {
+      op.kind = Kind::Wind;
+      op.target = readTarget(r);
+      op.velocity = r.vec3("velocity", -1e4, 1e4, std::nullopt, "m/s");
+    } else {
+      op.kind = Kind::Jet;
+      op.target = ParticleTarget::Vortons;
+      op.center = r.vec3("center", -1e4, 1e4, std::nullopt, "m");
+      const glm::vec3 axis = r.vec3("axis", -1.0, 1.0, glm::vec3(0, 1, 0));
+      if (glm::length(axis) < 1e-6f) throw InputError(describe(file, prefix + ".axis", "must not be zero"));
+      op.axis = glm::normalize(axis);
+      op.radius = float(r.number("radius", 1e-4, 1e3, std::nullopt, "m"));
+      op.speed = float(r.number("speed", 0.0, 1e3, std::nullopt, "m/s"));
+      op.core = float(r.number("core_radius", 1e-5, 1e3, 0.25 * op.radius, "m"));
+      if (op.core > op.radius) throw InputError(describe(file, prefix + ".core_radius", "must not exceed radius"));
+      op.density = float(r.number("density_excess", -1e5, 1e5, 0.0, "kg/m^3"));
+    }
+    r.finish();
+    ops_.push_back(std::move(op));
+  }
+}
+
+glm::vec3 ParticleOps::samplePosition(Op& op) {
+  switch (op.shape) {
+    case Shape::Box:
+      return op.center + glm::vec3(uniform(op.rng, -0.5f, 0.5f) * op.size.x, uniform(op.rng, -0.5f, 0.5f) * op.size.y,
+                                   uniform(op.rng, -0.5f, 0.5f) * op.size.z);
+    case Shape::Disc: {
+      glm::vec3 e1, e2;
+      basis(op.axis, e1, e2);
+      const float r = op.radius * std::sqrt(uniform(op.rng, 0.0f, 1.0f));
+      const float phi = uniform(op.rng, 0.0f, 2.0f * std::numbers::pi_v<float>);
+      return op.center + r * (std::cos(phi) * e1 + std::sin(phi) * e2);
+    }
+    case Shape::Sphere:
+      break;
+  }
+  for (;;) {  // rejection sampling of the unit ball (accepts 52% of tries)
+    const glm::vec3 p(uniform(op.rng, -1, 1), uniform(op.rng, -1, 1), uniform(op.rng, -1, 1));
+    if (glm::dot(p, p) <= 1.0f) return op.center + op.radius * p;
+  }
+}
+
+void ParticleOps::emit(Op& op, int n, Vortons& v, Tracers& t) {
+  for (int i = 0; i < n; ++i) {
+    const glm::vec3 x = samplePosition(op);
+    if (op.target == ParticleTarget::Tracers) {
+      t.add(x);
+      continue;
+    }
+    const glm::vec3 w(spread(op.rng, op.vorticity.x, op.vorticitySpread.x), spread(op.rng, op.vorticity.y, op.vorticitySpread.y),
+                      spread(op.rng, op.vorticity.z, op.vorticitySpread.z));
+    const float core = spread(op.rng, op.core, op.coreSpread);
+    v.add(x, w, core, core * core * core, spread(op.rng, op.density, op.densitySpread));
+    v.temperature.back() = spread(op.rng, op.temperature, op.temperatureSpread);
+    v.fuel.back() = std::clamp(spread(op.rng, op.fuel, op.fuelSpread), 0.0f, 1.0f);
+  }
+}
+
+void ParticleOps::emitJetRing(Op& op, Vortons& v) {
+  glm::vec3 e1, e2;
+  basis(op.axis, e1, e2);
+  const int n = std::max(6, int(std::lround(2.0 * std::numbers::pi * op.radius / op.core)));
+  const float arc = float(2.0 * std::numbers::pi * op.radius / n);
+  // Slug model: circulation flux U^2 / 2; one ring per core radius of travel sheds dGamma = U * core / 2.
+  const float dGamma = 0.5f * op.speed * op.core;
+  const float volume = op.core * op.core * op.core;
+  const float omega = dGamma * arc / volume;
+  const float phase = uniform(op.rng, 0.0f, 1.0f);  // rotates successive rings so they do not stack exactly
+  for (int k = 0; k < n; ++k) {
+    const float phi = float(2.0 * std::numbers::pi) * (float(k) + phase) / float(n);
+    const glm::vec3 radial = std::cos(phi) * e1 + std::sin(phi) * e2;
+    const glm::vec3 tangent = glm::cross(op.axis, radial);
+    v.add(op.center + op.radius * radial + 0.5f * op.core * op.axis, omega * tangent, op.core, volume, op.density);
+  }
+}
+
+void ParticleOps::emitInitial(Vortons& v, Tracers& t) {
+  for (Op& op : ops_) {
+    if (op.kind == Kind::Emit && op.count > 0) emit(op, op.count, v, t);
+  }
+}
+
+glm::vec3 ParticleOps::wind(ParticleTarget target) const {
+  glm::vec3 w(0.0f);
+  for (const Op& op : ops_) {
+    if (op.kind == Kind::Wind && op.target == target) w += op.velocity;
+  }
+  return w;
+}
+
+void ParticleOps::apply(double dt, Vortons& v, Tracers& t) {
+  const float fdt = float(dt);
+  for (float& a : v.age) a += fdt;
+  for (float& a : t.age) a += fdt;
+  for (Op& op : ops_) {
+    switch (op.kind) {
+      case Kind::Emit: {
+        op.carry += op.rate * dt;
+        const int n = int(std::floor(op.carry));
+        op.carry -= n;
+        emit(op, n, v, t);
+        break;
+      }
+      case Kind::Jet: {
+        op.carry += op.speed * dt / op.core;  // rings due: one per core radius of travel
+        while (op.carry >= 1.0) {
+          op.carry -= 1.0;
+          emitJetRing(op, v);
+        }
+        break;
+      }
+      case Kind::KillAge: {
+        if (op.target == ParticleTarget::Vortons) {
+          std::vector<char> dead(v.size());
+          for (std::size_t i = 0; i < v.size(); ++i) dead[i] = v.age[i] > op.maxAge;
+          removeFlagged(v, dead);
+        } else {
+          std::vector<char> dead(t.size());
+          for (std::size_t i = 0; i < t.size(); ++i) dead[i] = t.age[i] > op.maxAge;
+          removeFlagged(t, dead);
+        }
+        break;
+      }
+      case Kind::Wind:
+        break;
+    }
+  }
+}
+
+}  // namespace eddy

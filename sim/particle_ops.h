@@ -1,0 +1,70 @@
+// Particle operations: composable steps from the scene's "operations" array, applied every step.
+//
+//   {"type": "emit", "target": "tracers"|"vortons", "rate": particles/s, "count": emitted once at load,
+//    "shape": "sphere"|"box"|"disc", "center": [..], "radius": m (sphere, disc), "size": [..] (box edge lengths),
+//    "axis": [..] (disc normal), "template": {"vorticity": [..], "density_excess": .., "core_radius": ..,
+//    "temperature": .., "fuel": ..}, "spread": {same keys: uniform +- spread per field}}
+//   {"type": "kill_age", "target": ..., "max_age": s}         removes particles older than max_age
+//   {"type": "wind", "target": ..., "velocity": [..]}         adds a uniform velocity to the target's advection
+//   {"type": "jet", "center": [..], "axis": [..], "radius": R, "speed": U, "core_radius": delta,
+//    "density_excess": ..}
+//      a round jet by the slug model: the nozzle lip sheds circulation at dGamma/dt = U^2 / 2 as rings of
+//      vortons (one ring per core radius of travel), azimuthal vorticity, carrying density as a dye.
+// Randomness is seeded (scene seed + operation index), so runs repeat exactly.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <nlohmann/json_fwd.hpp>
+
+#include "sim/vortons.h"
+
+namespace eddy {
+
+enum class ParticleTarget { Vortons, Tracers };
+
+class ParticleOps {
+ public:
+  // Throws InputError naming the file and "operations[i].field".
+  void load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed);
+  bool empty() const { return ops_.empty(); }
+  std::size_t size() const { return ops_.size(); }
+
+  // One-shot emission ("count") at load time.
+  void emitInitial(Vortons& v, Tracers& t);
+  // The summed wind velocity for a target (m/s).
+  glm::vec3 wind(ParticleTarget target) const;
+  // After advection: ages everything by dt, emits (rate * dt, carrying fractions between steps), then kills.
+  void apply(double dt, Vortons& v, Tracers& t);
+
+ private:
+  enum class Kind { Emit, KillAge, Wind, Jet };
+  enum class Shape { Sphere, Box, Disc };
+  struct Op {
+    Kind kind = Kind::Emit;
+    ParticleTarget target = ParticleTarget::Tracers;
+    double rate = 0.0, carry = 0.0;
+    int count = 0;
+    Shape shape = Shape::Sphere;
+    glm::vec3 center{0.0f}, size{0.0f}, axis{0, 1, 0}, velocity{0.0f};
+    float radius = 0.0f, maxAge = 0.0f;
+    // emit template and spread
+    glm::vec3 vorticity{0.0f}, vorticitySpread{0.0f};
+    float density = 0.0f, densitySpread = 0.0f, core = 0.05f, coreSpread = 0.0f;
+    float temperature = 0.0f, temperatureSpread = 0.0f, fuel = 0.0f, fuelSpread = 0.0f;
+    // jet
+    float speed = 0.0f;
+    std::mt19937_64 rng;
+  };
+  void emit(Op& op, int n, Vortons& v, Tracers& t);
+  void emitJetRing(Op& op, Vortons& v);
+  glm::vec3 samplePosition(Op& op);
+
+  std::vector<Op> ops_;
+};
+
+}  // namespace eddy
