@@ -15,6 +15,9 @@ namespace {
 
 constexpr double kMaxRate = 1e8;
 constexpr int kMaxCount = 10'000'000;
+// Rates times dt rarely add up to whole numbers exactly in floating point; without slack a rate of 1 per
+// 2.5 steps would emit its 8th particle one step late.
+constexpr double kCarrySlack = 1e-6;
 
 float uniform(std::mt19937_64& rng, float lo, float hi) {
   // 24 random bits -> [0, 1): the same on every platform, unlike std::uniform_real_distribution.
@@ -182,14 +185,14 @@ void ParticleOps::apply(double dt, Vortons& v, Tracers& t) {
     switch (op.kind) {
       case Kind::Emit: {
         op.carry += op.rate * dt;
-        const int n = int(std::floor(op.carry));
+        const int n = int(std::floor(op.carry + kCarrySlack));
         op.carry -= n;
         emit(op, n, v, t);
         break;
       }
       case Kind::Jet: {
         op.carry += op.speed * dt / op.core;  // rings due: one per core radius of travel
-        while (op.carry >= 1.0) {
+        while (op.carry >= 1.0 - kCarrySlack) {
           op.carry -= 1.0;
           emitJetRing(op, v);
         }

@@ -32,9 +32,12 @@ class CellList {
   void build(std::span<const glm::vec3> x, float cellSize);
   void build(std::span<const glm::vec3> x, float cellSize, const glm::vec3& origin);
 
-  // A cell edge just above the cutoff: rounding in the cell assignment can never push a pair within the
-  // cutoff two cells apart, so cutoff queries visit 3x3x3 cells.
-  static float cellSizeFor(float cutoff) { return cutoff * 1.0001f; }
+  // A cell edge just above cutoff / cellsPerCutoff: rounding in the cell assignment can never push a pair
+  // within the cutoff further apart, so cutoff queries visit (2 cellsPerCutoff + 1)^3 cells (minus the
+  // culled corners). 1 suits ~30 points per cell or fewer; 2 cuts the candidates when cells hold more.
+  static float cellSizeFor(float cutoff, int cellsPerCutoff = 1) {
+    return cutoff * 1.0001f / float(cellsPerCutoff);
+  }
 
   // 0 = automatic (8 N + 4096); tests lower it to force the hashed layout.
   void setMaxDenseCells(std::size_t cells) { maxDenseCells_ = cells; }
@@ -79,24 +82,39 @@ class CellList {
   template <typename F>
   void forEachNeighborSlot(const glm::vec3& p, float cutoff, F&& f) const {
     if (order_.empty() || !(cutoff >= 0.0f)) return;
-    // The margin covers float r2 and the cell assignment's rounding; cellSizeFor() keeps r at 1.
-    const int r = std::max(1, int(std::ceil(double(cutoff) * invH_ * (1.0 + 1e-6))));
-    const glm::ivec3 c = cellOf(p);
+    // In cell units, with a margin for float r2 and the cell assignment's rounding.
+    const double reach = std::min(double(cutoff) * invH_ * (1.0 + 1e-6), 1e6);
+    const double reach2 = reach * reach;
+    const int r = std::max(1, int(std::ceil(reach)));
+    const glm::dvec3 u = lattice(p);
+    const glm::ivec3 c = cellOfLattice(u);
     const float c2 = cutoff * cutoff;
     glm::ivec3 a = c - r, b = c + r;
     if (!hashed_) {
       a = glm::max(a, lo_);
       b = glm::min(b, lo_ + dims_ - 1);
     }
-    for (int z = a.z; z <= b.z; ++z)
-      for (int y = a.y; y <= b.y; ++y)
+    // Cells whose box lies beyond the cutoff are skipped (matters for cells smaller than the cutoff).
+    auto gap2 = [](double q, int k) {
+      const double g = q < k ? k - q : (q > k + 1 ? q - (k + 1) : 0.0);
+      return g * g;
+    };
+    for (int z = a.z; z <= b.z; ++z) {
+      const double gz = gap2(u.z, z);
+      if (gz > reach2) continue;
+      for (int y = a.y; y <= b.y; ++y) {
+        const double gy = gz + gap2(u.y, y);
+        if (gy > reach2) continue;
         for (int x = a.x; x <= b.x; ++x) {
+          if (gy + gap2(u.x, x) > reach2) continue;
           forEachInCell(glm::ivec3(x, y, z), [&](std::uint32_t s) {
             const glm::vec3 d = p - sortedPos_[s];
             const float r2 = glm::dot(d, d);
             if (r2 <= c2) f(s, r2);
           });
         }
+      }
+    }
   }
 
   // f(j, r2) with j the point's index in the built x.
