@@ -1,0 +1,283 @@
+#version 330 core
+// Sphere-traces the liquid's signed distance field (a GL_R32F 3D texture, negative inside) and shades liquid,
+// a checkered ground plane and a procedural sky. Host side: render/raymarcher.cpp (uniform names must match).
+// World units throughout; y is up. Output is display-ready RGBA (tone mapped, sRGB-ish gamma) for the shaded view.
+//
+// llvmpipe runs every branch of a shader under lane masks (only loops stop early once all lanes are done), so
+// code behind a uniform `if` still costs. Switches that remove work are therefore compile-time variants, which
+// the host defines after the #version line: EDDY_VIEW (RenderView: 0 shaded, 1 mask, 2 normals, 3 steps),
+// EDDY_REFRACTION and EDDY_GROUND_SHADOW (0/1), EDDY_PASS (below). And each expensive piece has one call site.
+#ifndef EDDY_VIEW
+#define EDDY_VIEW 0
+#endif
+#ifndef EDDY_REFRACTION
+#define EDDY_REFRACTION 1
+#endif
+#ifndef EDDY_GROUND_SHADOW
+#define EDDY_GROUND_SHADOW 1
+#endif
+#ifndef EDDY_PASS
+#define EDDY_PASS 0  // 0: every pixel; 1: background only (liquid pixels discarded); 2: liquid only
+#endif
+
+out vec4 fragColor;
+
+// Camera: pixel ray = normalize(uForward + ndc.x * uRight + ndc.y * uUp); uRight/uUp carry tan(fov/2) and aspect.
+uniform vec2 uResolution;
+uniform vec3 uEye;
+uniform vec3 uForward;
+uniform vec3 uRight;
+uniform vec3 uUp;
+uniform float uPixelAngle;  // radians per pixel, for distance-based ground anti-aliasing
+
+// SDF volume. Texel centres sit on lattice points: tex = world * uTexScale + uTexOffset.
+uniform sampler3D uSdf;
+uniform bool uHasSurface;
+uniform vec3 uGridMin;  // world box that holds the surface (a sub-box of the grid); rays are traced only inside
+uniform vec3 uGridMax;
+uniform vec3 uTexScale;
+uniform vec3 uTexOffset;
+uniform vec3 uTexel;         // one texel in texture coordinates (1/n per axis)
+uniform float uSpacing;      // grid cell size (world)
+uniform float uHitEpsilon;   // hit threshold (world)
+
+// Liquid.
+uniform vec3 uLiquidColor;
+uniform vec3 uSigma;  // Beer-Lambert: transmittance = exp2(-uSigma * length)
+uniform float uIor;
+uniform float uDiffuse;
+uniform float uShininess;
+
+// Environment.
+uniform float uGroundHeight;
+uniform float uCheckerSize;
+uniform vec3 uGroundA;
+uniform vec3 uGroundB;
+uniform vec3 uSunDir;  // normalised, towards the sun
+uniform vec3 uSunColor;
+uniform vec3 uSkyZenith;
+uniform vec3 uSkyHorizon;
+
+uniform float uExposure;
+uniform int uMaxSteps;
+uniform int uMaxInsideSteps;
+uniform int uShadowSteps;
+
+const float kPi = 3.14159265;
+const float kNoHit = -1.0;
+const float kBentSpread = 12.0;  // footprint growth of reflected/refracted rays (a ball lens magnifies ~this much)
+
+float sdf(vec3 p) { return texture(uSdf, p * uTexScale + uTexOffset).r; }
+
+// Central differences one texel apart in texture space; cells are cubic, so this is the world gradient's direction.
+vec3 sdfNormal(vec3 p, vec3 fallback) {
+  vec3 tc = p * uTexScale + uTexOffset;
+  vec3 g = vec3(texture(uSdf, tc + vec3(uTexel.x, 0.0, 0.0)).r - texture(uSdf, tc - vec3(uTexel.x, 0.0, 0.0)).r,
+                texture(uSdf, tc + vec3(0.0, uTexel.y, 0.0)).r - texture(uSdf, tc - vec3(0.0, uTexel.y, 0.0)).r,
+                texture(uSdf, tc + vec3(0.0, 0.0, uTexel.z)).r - texture(uSdf, tc - vec3(0.0, 0.0, uTexel.z)).r);
+  float len = length(g);
+  return len > 1e-12 ? g / len : fallback;  // a flat spot (no gradient) must not produce NaN
+}
+
+// Four taps on a tetrahedron instead of six: cheaper, for the exit point where the normal is seen only through
+// refraction.
+vec3 sdfNormalTetra(vec3 p, vec3 fallback) {
+  vec3 tc = p * uTexScale + uTexOffset;
+  const vec2 k = vec2(1.0, -1.0);
+  vec3 g = k.xyy * texture(uSdf, tc + k.xyy * uTexel).r + k.yyx * texture(uSdf, tc + k.yyx * uTexel).r +
+           k.yxy * texture(uSdf, tc + k.yxy * uTexel).r + k.xxx * texture(uSdf, tc + k.xxx * uTexel).r;
+  float len = length(g);
+  return len > 1e-12 ? g / len : fallback;
+}
+
+// Ray parameter interval [near, far] inside the traced box (slab test), near >= 0; empty when near > far.
+vec2 gridInterval(vec3 ro, vec3 rd) {
+  // Avoid 0 * inf = NaN for axis-parallel rays.
+  vec3 safeRd = mix(rd, vec3(1e-9), lessThan(abs(rd), vec3(1e-9)));
+  vec3 inv = 1.0 / safeRd;
+  vec3 t0 = (uGridMin - ro) * inv, t1 = (uGridMax - ro) * inv;
+  vec3 tn = min(t0, t1), tf = max(t0, t1);
+  return vec2(max(max(tn.x, tn.y), max(tn.z, 0.0)), min(min(tf.x, tf.y), tf.z));
+}
+
+// Sphere tracing from outside: each step is exactly the sampled distance, which never exceeds the distance to the
+// surface (a clamped SDF only under-reports it), so the ray cannot jump through the liquid.
+float traceSurface(vec3 ro, vec3 rd, vec2 range, int maxSteps, out int steps) {
+  float t = range.x;
+  steps = 0;
+  for (int i = 0; i < maxSteps; ++i) {
+    steps = i + 1;
+    float d = sdf(ro + rd * t);
+    if (d < uHitEpsilon) return t;
+    t += d;
+    if (t > range.y) return kNoHit;
+  }
+  return kNoHit;  // out of steps: treat as a miss (grazing rays), never as a false hit
+}
+
+bool groundHit(vec3 ro, vec3 rd, out float t) {
+  t = rd.y < -1e-6 ? (uGroundHeight - ro.y) / rd.y : -1.0;
+  return t > 0.0;
+}
+
+float pow8(float x) {  // pow() is exp2(log2()) on llvmpipe: squaring is far cheaper
+  x *= x;
+  x *= x;
+  return x * x;
+}
+
+vec3 sky(vec3 rd) {
+  float h = clamp(rd.y, 0.0, 1.0);
+  vec3 c = mix(uSkyHorizon, uSkyZenith, sqrt(h));
+  float s = max(dot(rd, uSunDir), 0.0);
+  c += uSunColor * (4.0 * smoothstep(0.9995, 0.9998, s) + 0.06 * pow8(s) * pow8(s) * pow8(s));  // disc + glow
+  return c;
+}
+
+vec3 ambientLight() { return 0.5 * (uSkyHorizon + uSkyZenith) * 0.6; }
+
+// Soft shadow of the liquid towards the sun (penumbra from the closest approach along the ray).
+float softShadow(vec3 p) {
+  if (!uHasSurface) return 1.0;
+  vec2 range = gridInterval(p, uSunDir);
+  if (range.x > range.y) return 1.0;
+  float res = 1.0, t = range.x;
+  for (int i = 0; i < uShadowSteps && t <= range.y; ++i) {
+    float d = sdf(p + uSunDir * t);
+    if (d < uHitEpsilon) return 0.0;
+    res = min(res, 8.0 * d / max(t, 1e-4));
+    t += max(d, 0.5 * uSpacing);  // a shadow may miss a sliver; a minimum step bounds its cost
+  }
+  return clamp(res, 0.0, 1.0);
+}
+
+// `spread` widens the pixel footprint for rays bent by the curved liquid surface, whose beams diverge faster.
+vec3 ground(vec3 p, float t, float grazing, float spread, bool withShadow) {
+  vec2 cell = floor(p.xz / uCheckerSize);
+  vec3 base = mod(cell.x + cell.y, 2.0) < 0.5 ? uGroundA : uGroundB;
+  // Far or grazing squares shrink below a pixel: fade to their mean instead of aliasing.
+  float footprint = t * spread * uPixelAngle / sqrt(max(grazing, 0.02));
+  float blur = smoothstep(0.25, 1.0, footprint / uCheckerSize);
+  base = mix(base, 0.5 * (uGroundA + uGroundB), blur);
+  vec3 sun = uSunColor * max(uSunDir.y, 0.0) / kPi;
+  if (withShadow) {
+    float lit = softShadow(p);
+    // Light through the liquid arrives tinted rather than blocked (no caustics).
+    vec3 through = EDDY_REFRACTION != 0 ? 0.5 * uLiquidColor : vec3(0.0);
+    sun *= mix(through, vec3(1.0), lit);
+  }
+  vec3 c = base * (sun + ambientLight());
+  return mix(c, uSkyHorizon, 1.0 - exp(-0.015 * t));  // aerial perspective hides the plane's far edge
+}
+
+vec3 environment(vec3 ro, vec3 rd, float spread, bool withShadow) {
+  float t;
+  return groundHit(ro, rd, t) ? ground(ro + rd * t, t, -rd.y, spread, withShadow) : sky(rd);
+}
+
+float schlick(float cosTheta) {
+  float f0 = (uIor - 1.0) / (uIor + 1.0);
+  f0 *= f0;
+  float m = 1.0 - clamp(cosTheta, 0.0, 1.0), m2 = m * m;
+  return f0 + (1.0 - f0) * m2 * m2 * m;
+}
+
+// The refracted ray through the liquid: a second march from the entry point `p` to where the ray leaves, which
+// sets the ray that carries the transmitted light onwards and its Beer-Lambert transmittance over the path inside.
+void refractThrough(vec3 p, vec3 rd, vec3 n, out vec3 exitP, out vec3 exitDir, out vec3 transmittance) {
+  vec3 dir = refract(rd, n, 1.0 / uIor);
+  // The exit point is seen only blurred through refraction: a looser threshold saves the slow final approach.
+  float exitEpsilon = max(uHitEpsilon, 0.2 * uSpacing);
+  vec3 q = p - n * (2.0 * exitEpsilon);  // start deeper than the exit threshold, or the march ends at once
+  vec2 range = gridInterval(q, dir);
+  float t = 0.0;
+  for (int i = 0; i < uMaxInsideSteps; ++i) {
+    float d = -sdf(q + dir * t);  // distance to the surface from inside
+    if (d < exitEpsilon || t > range.y) break;
+    t += d;
+  }
+  t = min(t, range.y);
+  vec3 nOut = sdfNormalTetra(q + dir * t, dir);
+  exitP = q + dir * t + nOut * (2.0 * uHitEpsilon);
+  exitDir = refract(dir, -nOut, uIor);
+  if (dot(exitDir, exitDir) < 1e-6) exitDir = reflect(dir, -nOut);  // total internal reflection: leave anyway
+  transmittance = exp2(-uSigma * t);
+}
+
+vec3 heat(float x) {  // blue -> green -> red
+  x = clamp(x, 0.0, 1.0);
+  return clamp(vec3(2.0 * x - 0.5, 1.0 - abs(2.0 * x - 1.0) * 1.5 + 0.5, 1.5 - 2.0 * x), 0.0, 1.0);
+}
+
+vec3 toneMap(vec3 c) {
+  c = max(c * uExposure, vec3(0.0));
+  c = (c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14);  // ACES fit (Narkowicz)
+  return sqrt(clamp(c, 0.0, 1.0));  // gamma 2 is close to sRGB and much cheaper than pow on llvmpipe
+}
+
+void main() {
+  vec2 ndc = gl_FragCoord.xy / uResolution * 2.0 - 1.0;
+  vec3 rd = normalize(uForward + ndc.x * uRight + ndc.y * uUp);
+
+  int steps = 0;
+  float tHit = kNoHit;
+  if (uHasSurface) {
+    vec2 range = gridInterval(uEye, rd);
+    if (range.x <= range.y) tHit = traceSurface(uEye, rd, range, uMaxSteps, steps);
+  }
+  float tGround;
+  if (tHit >= 0.0 && groundHit(uEye, rd, tGround) && tGround < tHit) tHit = kNoHit;  // liquid below the ground
+  bool hit = tHit >= 0.0;
+  // The shaded view is two passes: the background variant over the whole frame and the liquid variant only
+  // inside the scissored screen rectangle of the traced box (the scissor culls before shading; discard does not
+  // save work on llvmpipe). Fixing `hit` lets the compiler drop the other pass's code entirely.
+#if EDDY_PASS == 1
+  if (hit) discard;
+  hit = false;
+#elif EDDY_PASS == 2
+  if (!hit) discard;
+  hit = true;
+#endif
+  vec3 p = uEye + rd * max(tHit, 0.0);
+#if EDDY_VIEW == 1 || EDDY_VIEW == 3
+  vec3 n = -rd;  // not needed by these views
+#else
+  vec3 n = hit ? sdfNormal(p, -rd) : -rd;
+#endif
+
+#if EDDY_VIEW == 1
+  fragColor = vec4(vec3(hit ? 1.0 : 0.0), 1.0);
+#elif EDDY_VIEW == 2
+  fragColor = vec4(hit ? n * 0.5 + 0.5 : vec3(0.0), 1.0);
+#elif EDDY_VIEW == 3
+  fragColor = vec4(steps == 0 ? vec3(0.0) : heat(float(steps) / float(uMaxSteps)), 1.0);
+#else
+  {
+    // A miss sees the environment along the primary ray; a hit mixes its reflection with the light that comes
+    // through the liquid (Schlick Fresnel), plus a diffuse body term and the sun's Blinn-Phong highlight.
+    vec3 throughRo = uEye, throughRd = rd, throughWeight = vec3(1.0), surface = vec3(0.0);
+    if (hit) {
+      vec3 v = -rd;
+      float fresnel = schlick(dot(n, v));
+      vec3 reflected = environment(p + n * (2.0 * uHitEpsilon), reflect(rd, n), kBentSpread, false);
+      vec3 body = uLiquidColor * (uSunColor * max(dot(n, uSunDir), 0.0) / kPi + ambientLight());
+      vec3 h = normalize(uSunDir + v);
+      // Energy-normalised Blinn-Phong lobe, weighted by Fresnel at the half vector.
+      float lobe = (uShininess + 8.0) / (8.0 * kPi) * pow(max(dot(n, h), 0.0), uShininess);
+      vec3 specular = uSunColor * lobe * schlick(dot(h, v)) * step(0.0, dot(n, uSunDir));
+#if EDDY_REFRACTION
+      vec3 transmittance;
+      refractThrough(p, rd, n, throughRo, throughRd, transmittance);
+      throughWeight = (1.0 - fresnel) * transmittance;
+      body *= uDiffuse;
+#else
+      throughWeight = vec3(0.0);
+#endif
+      surface = (1.0 - fresnel) * body + fresnel * reflected + specular;
+    }
+    vec3 c = surface + throughWeight * environment(throughRo, throughRd, hit ? kBentSpread : 1.0,
+                                                   !hit && EDDY_GROUND_SHADOW != 0);
+    fragColor = vec4(toneMap(c), 1.0);
+  }
+#endif
+}

@@ -1,0 +1,50 @@
+// OffscreenRenderer: headless frames of a FrameView as Images, through OSMesa (llvmpipe) and the Raymarcher.
+// Owns its GL context; use one instance from one thread. Creation pays ~150 ms of shader JIT per pass variant
+// (other views compile on first use); a 640x360 frame of a 128^3 SDF then costs ~26-30 ms of CPU, about 13-15
+// ms of wall time with LP_NUM_THREADS=2 on an idle 2-core machine (docs/benchmarks-render.md).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/frame_view.h"
+#include "engine/image.h"
+#include "render/gl_unavailable_error.h"
+#include "render/render_settings.h"
+
+namespace eddy {
+
+class OsmesaContext;
+class Raymarcher;
+
+// Wall-clock milliseconds of the last render() by phase.
+struct RenderTimings {
+  double uploadMs = 0.0;    // SDF copy into the 3D texture
+  double drawMs = 0.0;      // raymarch, including waiting for llvmpipe to finish
+  double readbackMs = 0.0;  // copy (and flip) into the Image
+};
+
+class OffscreenRenderer {
+ public:
+  // Throws GlUnavailableError with a clear message if the size is outside [1, 16384] or no OSMesa GL 4.5
+  // / 3.3 core context can be created.
+  static std::unique_ptr<OffscreenRenderer> create(int width, int height);
+  ~OffscreenRenderer();
+  OffscreenRenderer(const OffscreenRenderer&) = delete;
+  OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
+
+  // Uploads frame.sdf (when present), raymarches it and returns a top-row-first RGBA image of settings' size
+  // (the context is resized first when that differs; invalid sizes throw GlUnavailableError).
+  Image render(const FrameView& frame, const Camera& camera, const RenderSettings& settings);
+
+  std::string glVersion() const;  // e.g. "4.5 (Core Profile) Mesa 22.3.6"
+  const RenderTimings& lastTimings() const { return timings_; }
+
+ private:
+  OffscreenRenderer() = default;
+  std::unique_ptr<OsmesaContext> context_;
+  std::unique_ptr<Raymarcher> raymarcher_;
+  RenderTimings timings_;
+};
+
+}  // namespace eddy

@@ -1,0 +1,50 @@
+// RenderSettings: every knob of the raymarched picture, with units and ranges, in one place.
+// World units are the simulation's scene units; y is up. Plain data: copy freely, no GL needed.
+#pragma once
+
+#include <glm/vec3.hpp>
+
+namespace eddy {
+
+// What the fragment shader writes. Debug views share the same march, so they show what the shaded view sees.
+enum class RenderView {
+  Shaded,   // the liquid picture: sky, ground, shaded/refracting liquid, tone mapped
+  Mask,     // coverage: white where a primary ray hits the liquid, black elsewhere (tests, compositing)
+  Normals,  // surface normal at the hit mapped to colour (n * 0.5 + 0.5); background black
+  Steps,    // heat map of primary-ray march steps (blue = few, red = maxSteps); shows where tracing is costly
+};
+
+struct RenderSettings {
+  int width = 640, height = 360;  // output size in pixels, each in [1, 16384]
+  RenderView view = RenderView::Shaded;
+
+  // Liquid optics. Transmittance through a path of length L inside is liquidColor^(absorption * L) per
+  // channel (Beer-Lambert with sigma = -absorption * ln(liquidColor)): liquidColor is what survives
+  // 1/absorption units.
+  glm::vec3 liquidColor{0.35f, 0.65f, 0.9f};  // linear RGB, each in (0, 1]
+  float absorption = 1.5f;                    // per world unit, >= 0 (0: clear liquid)
+  float refractiveIndex = 1.33f;              // liquid / air, >= 1 (water 1.33)
+  bool refraction = true;                     // false: opaque diffuse body instead of a second march inside
+  float diffuse = 0.15f;                      // weight of the Lambert body colour, [0, 1]
+  float shininess = 256.0f;                   // Blinn-Phong exponent of the sun highlight, >= 1
+
+  // Environment.
+  float groundHeight = -1.0f;                   // y of the ground plane (world units)
+  float checkerSize = 0.25f;                    // edge of one ground checker square (world units), > 0
+  glm::vec3 groundColorA{0.45f, 0.43f, 0.40f};  // linear RGB of the two checker colours
+  glm::vec3 groundColorB{0.16f, 0.15f, 0.14f};
+  bool groundShadow = true;                   // soft shadow of the liquid on the ground (extra march)
+  glm::vec3 sunDirection{0.4f, 0.8f, 0.3f};   // towards the sun; normalised by the renderer
+  glm::vec3 sunColor{2.6f, 2.45f, 2.2f};      // linear radiance of the sun light, >= 0
+  glm::vec3 skyZenith{0.10f, 0.24f, 0.62f};   // linear RGB straight up
+  glm::vec3 skyHorizon{0.55f, 0.65f, 0.80f};  // linear RGB at the horizon
+
+  // Output and cost.
+  float exposure = 1.0f;  // multiplies linear radiance before tone mapping, > 0
+  int maxSteps = 256;  // sphere-tracing step cap of a primary ray, [1, 4096]; a capped ray counts as a miss
+  int maxInsideSteps = 48;   // step cap of the refracted march inside the liquid, [1, 4096]
+  int shadowSteps = 24;      // step cap of the ground shadow march, [1, 4096]
+  float hitEpsilon = 0.01f;  // hit when the sampled distance is below this many grid cells, (0, 1]
+};
+
+}  // namespace eddy
