@@ -3,5 +3,6 @@ add_library(eddy_surface STATIC
   surface_identifier.cpp
   eikonal_solver.cpp
   sweep_strategies.cpp
+  feature_transform.cpp
 )
 target_link_libraries(eddy_surface PUBLIC eddy_engine)

@@ -1,5 +1,6 @@
 #include "sim/surface/liquid_surface.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -8,6 +9,7 @@
 #include "engine/error.h"
 #include "engine/parallel.h"
 #include "sim/surface/eikonal_solver.h"
+#include "sim/surface/feature_transform.h"
 #include "sim/surface/surface_identifier.h"
 #include "sim/surface/surface_workspace.h"
 #include "sim/surface/sweep_strategies.h"
@@ -17,6 +19,7 @@ namespace eddy {
 struct LiquidSurface::Impl {
   surface::Workspace ws;
   surface::EikonalSolver solver;
+  surface::FeatureTransform featureTransform;
   std::map<std::string, std::unique_ptr<surface::SweepStrategy>>
       strategies;  // created on first use, then kept
 
@@ -32,8 +35,15 @@ LiquidSurface::~LiquidSurface() = default;
 LiquidSurface::LiquidSurface(LiquidSurface&&) noexcept = default;
 LiquidSurface& LiquidSurface::operator=(LiquidSurface&&) noexcept = default;
 
+namespace {
+// Not a sweep schedule: a different fill (see feature_transform.h), selected by the same setting.
+constexpr const char* kFeatureTransform = "feature_transform";
+}  // namespace
+
 std::vector<std::string> LiquidSurface::strategies() {
-  return surface::strategyNames();
+  std::vector<std::string> names = surface::strategyNames();
+  names.emplace_back(kFeatureTransform);
+  return names;
 }
 
 namespace {
@@ -65,7 +75,16 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 SurfaceStats LiquidSurface::compute(const UniformGrid<float>& density, const SurfaceSettings& settings,
                                     UniformGrid<float>& sdf) {
   validate(density, settings);
-  surface::SweepStrategy& strategy = impl_->strategy(settings.strategy);
+  const bool featureTransform = settings.strategy == kFeatureTransform;
+  if (!featureTransform) {
+    const std::vector<std::string> sweeps = surface::strategyNames();
+    if (std::find(sweeps.begin(), sweeps.end(), settings.strategy) == sweeps.end()) {
+      std::string known;
+      for (const auto& name : strategies()) known += (known.empty() ? "" : ", ") + name;
+      throw InputError(
+          describe("", "strategy", "unknown strategy '" + settings.strategy + "'; known: " + known));
+    }
+  }
   surface::Workspace& ws = impl_->ws;
   const float h = density.spacing();
 
@@ -84,7 +103,7 @@ SurfaceStats LiquidSurface::compute(const UniformGrid<float>& density, const Sur
   fs.maxIterations = settings.maxIterations;
   fs.blockSize = settings.blockSize;
   fs.closestPoint = settings.closestPoint;
-  stats.iterations = impl_->solver.fill(ws, fs, strategy);
+  if (!featureTransform) stats.iterations = impl_->solver.fill(ws, fs, impl_->strategy(settings.strategy));
 
   // Unreached points (beyond the band, or no surface at all) get the clamp; unbounded: the grid's diagonal,
   // which no distance inside the grid exceeds.
@@ -95,6 +114,11 @@ SurfaceStats LiquidSurface::compute(const UniformGrid<float>& density, const Sur
   const float clampCells = std::isfinite(fs.maxDistance) ? fs.maxDistance : diagonal;
   sdf.reshape(density.geometry());
   float* out = sdf.data();
+  if (featureTransform) {  // writes the signed, clamped field itself (one pass fewer)
+    impl_->featureTransform.fill(ws, fs.maxDistance, clampCells, h, out);
+    stats.fillMs = msSince(t0);
+    return stats;
+  }
   const float* dist = ws.dist.data();
   const float* phi = ws.phi.data();
   parallel::forRange(

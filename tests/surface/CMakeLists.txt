@@ -1,0 +1,3 @@
+eddy_add_test(surface_tests
+  SOURCES surface_accuracy_test.cpp surface_behaviour_test.cpp
+  LIBS eddy_surface)
