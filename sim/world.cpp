@@ -8,6 +8,7 @@
 
 #include "engine/error.h"
 #include "engine/parallel.h"
+#include "sim/dynamics/pse.h"
 #include "sim/dynamics/vorticity_rate.h"
 #include "sim/emitters.h"
 #include "sim/tracer_advection.h"
@@ -27,6 +28,9 @@ struct World::Settings {
   GridFit fit;
   glm::vec3 gridMin, gridMax;
   SurfaceSettings surface;
+  float viscosity, densityDiffusivity;
+  int remeshPeriod;
+  float remeshSpacing, remeshThreshold;
 };
 
 World::World() { declareParameters(params_); }
@@ -58,6 +62,15 @@ void World::declareParameters(ParameterSet& p) {
   p.declareVec3("fluid.gravity", glm::vec3(0.0f, -9.81f, 0.0f), -1000.0, 1000.0, "m/s^2", "Gravitational acceleration.");
   p.declareReal("fluid.ambient_density", 1000.0, 1e-3, 1e5, "kg/m^3",
                 "Density of the ambient fluid (rho0 of the Boussinesq approximation).");
+  p.declareReal("fluid.viscosity", 0.0, 0.0, 10.0, "m^2/s",
+                "Kinematic viscosity: vorticity diffuses by particle strength exchange (0 = inviscid).");
+  p.declareReal("fluid.density_diffusivity", 0.0, 0.0, 10.0, "m^2/s",
+                "Diffusivity of the vortons' density excess, by the same particle strength exchange.");
+  p.declareInt("remesh.period", 0, 0, 100000, "steps",
+               "Redistribute the vortons onto a lattice (M4' kernel) every this many steps; 0 = never.");
+  p.declareReal("remesh.spacing", 0.0, 0.0, 10.0, "m", "Lattice spacing of remeshing; 0 = the largest core radius.");
+  p.declareReal("remesh.threshold", 1e-4, 0.0, 1.0, "",
+                "Lattice vortons whose strength and density are below this fraction of the largest are dropped.");
   p.declareReal("splat.kernel_scale", 2.0, 0.5, 8.0, "",
                 "Support radius of a vorton's density splat, in multiples of its core radius.");
   p.declareChoice("grid.mode", "fit", {"fit", "fixed"},
@@ -77,7 +90,8 @@ void World::declareParameters(ParameterSet& p) {
   p.declareReal("surface.tolerance", 1e-4, 1e-7, 1.0, "cells", "Eikonal convergence tolerance, in cell widths.");
   p.declareInt("surface.max_iterations", 64, 1, 10000, "", "Cap on rounds of 8 fast sweeps.");
   const auto strategies = LiquidSurface::strategies();
-  p.declareChoice("surface.strategy", strategies.front(), strategies, "Parallel strategy of the Eikonal fill.");
+  p.declareChoice("surface.strategy", SurfaceSettings{}.strategy, strategies,
+                  "Distance fill: feature_transform (exact Euclidean, fastest) or a fast-sweeping Eikonal schedule.");
 }
 
 World::Settings World::readSettings() const {
@@ -112,6 +126,11 @@ World::Settings World::readSettings() const {
   s.surface.tolerance = float(p.real("surface.tolerance"));
   s.surface.maxIterations = int(p.integer("surface.max_iterations"));
   s.surface.strategy = p.choice("surface.strategy");
+  s.viscosity = float(p.real("fluid.viscosity"));
+  s.densityDiffusivity = float(p.real("fluid.density_diffusivity"));
+  s.remeshPeriod = int(p.integer("remesh.period"));
+  s.remeshSpacing = float(p.real("remesh.spacing"));
+  s.remeshThreshold = float(p.real("remesh.threshold"));
   return s;
 }
 
@@ -289,6 +308,46 @@ void World::tracerVelocityGrid(const Settings& s) {
   checkFinite(velocityGrid_.values(), "tracers");
 }
 
+// Viscous diffusion as explicit Euler sub-steps after advection (operator splitting), each within the PSE
+// stability limit dt <= 0.125 eps^2 / nu; eps is the largest core radius, the cutoff 3 eps.
+void World::diffuse(const Settings& s, double dt) {
+  float eps = 0.0f;
+  for (float r : vortons_.radius) eps = std::max(eps, r);
+  const float nuMax = std::max(s.viscosity, s.densityDiffusivity);
+  const double limit = 0.125 * double(eps) * eps / nuMax;
+  const int substeps = std::max(1, int(std::ceil(dt / limit)));
+  const float h = float(dt / substeps);
+  const std::size_t n = vortons_.size();
+  cells_.build(vortons_.position, CellList::cellSizeFor(pseCutoff(eps)));
+  pseOmega_.resize(n);
+  pseDensity_.resize(n);
+  for (int k = 0; k < substeps; ++k) {
+    if (s.viscosity > 0.0f) {
+      pseRates(vortons_.position, vortons_.volume, vortons_.vorticity, cells_, s.viscosity, eps, pseOmega_);
+      for (std::size_t i = 0; i < n; ++i) vortons_.vorticity[i] += h * pseOmega_[i];
+    }
+    if (s.densityDiffusivity > 0.0f) {
+      pseRates(vortons_.position, vortons_.volume, vortons_.densityExcess, cells_, s.densityDiffusivity, eps,
+               pseDensity_);
+      for (std::size_t i = 0; i < n; ++i) vortons_.densityExcess[i] += h * pseDensity_[i];
+    }
+  }
+  checkFinite(vortons_.vorticity, "diffusion");
+}
+
+void World::remesh(const Settings& s) {
+  float spacing = s.remeshSpacing;
+  if (spacing <= 0.0f) {
+    for (float r : vortons_.radius) spacing = std::max(spacing, r);
+  }
+  RemeshSettings rs;
+  rs.spacing = spacing;
+  rs.dropThreshold = s.remeshThreshold;
+  remesher_.remesh(vortons_, rs, remeshed_);
+  std::swap(vortons_, remeshed_);
+  checkFinite(vortons_.vorticity, "remesh");
+}
+
 void World::step() {
   profiler_.beginFrame();
   const Settings s = readSettings();
@@ -403,6 +462,10 @@ void World::step() {
                   [&](const glm::vec3& x) { return velocityGrid_.sample(x) + windT; });
   }
   checkFinite(tracers_.position, "tracers");
+  if ((s.viscosity > 0.0f || s.densityDiffusivity > 0.0f) && !vortons_.empty()) {
+    auto scope = profiler_.scope("diffusion");
+    diffuse(s, dt);
+  }
   if (!ops_.empty()) {
     auto scope = profiler_.scope("operations");
     ops_.apply(dt, vortons_, tracers_);
@@ -410,6 +473,10 @@ void World::step() {
   stats_.step += 1;
   stats_.time += dt;
   stats_.dt = dt;
+  if (s.remeshPeriod > 0 && stats_.step % s.remeshPeriod == 0 && !vortons_.empty()) {
+    auto scope = profiler_.scope("remesh");
+    remesh(s);
+  }
   updateSurface(s);
   computeVelocity(s, vortons_);
   updateDiagnostics(s);

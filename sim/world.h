@@ -4,7 +4,8 @@
 // same as last": the velocity at the end of a step is the next step's first stage, so a step costs one
 // velocity evaluation per stage after the first:
 //   velocity (u, grad u at x_n, cached) -> vorticity rate -> [stage state -> velocity -> vorticity rate]...
-//   -> advect vortons (and tracers) -> particle operations -> splat density at x_{n+1} -> identify + eikonal
+//   -> advect vortons (and tracers) -> viscous diffusion (PSE, explicit sub-steps) -> particle operations
+//   -> periodic remeshing -> splat density at x_{n+1} -> identify + eikonal
 //   (SDF) -> velocity at x_{n+1} -> diagnostics.
 // The baroclinic term at every stage samples the density grid splatted at x_n. Tracers move with the
 // solver's velocity evaluated at them at every stage (tracers.velocity = direct), or with a velocity grid the
@@ -29,6 +30,8 @@
 #include "engine/uniform_grid.h"
 #include "sim/density_splat.h"
 #include "sim/diagnostics.h"
+#include "sim/dynamics/remesh.h"
+#include "sim/neighbors/cell_list.h"
 #include "sim/particle_ops.h"
 #include "sim/surface/liquid_surface.h"
 #include "sim/velocity/velocity_solver.h"
@@ -85,6 +88,8 @@ class World {
   void rebuildState();
   void computeVelocity(const Settings& s, const Vortons& at);
   void tracerVelocityGrid(const Settings& s);
+  void diffuse(const Settings& s, double dt);
+  void remesh(const Settings& s);
   void updateSurface(const Settings& s);
   void updateDiagnostics(const Settings& s);
   void checkFinite(std::span<const glm::vec3> values, const char* stage) const;
@@ -102,6 +107,11 @@ class World {
   std::vector<std::vector<glm::vec3>> ku_, kr_, kt_;  // per RK stage: vorton velocity, vorticity rate, tracer velocity
   std::vector<glm::vec3> tracerStage_, tracerVelocity_;
   UniformGrid<glm::vec3> velocityGrid_;
+  CellList cells_;
+  Remesher remesher_;
+  Vortons remeshed_;
+  std::vector<glm::vec3> pseOmega_;
+  std::vector<float> pseDensity_;
   std::vector<glm::vec3> gridPoints_;
   std::vector<float> omegaMagnitude_;
   std::unique_ptr<VelocitySolver> solver_;

@@ -33,7 +33,7 @@ options:
   --spacing H        cell size in world units, (0, 1e30] (default 1)
   --max-distance D   clamp |sdf| to D world units, (0, inf]; "inf" = unbounded (default inf)
   --inside low       the liquid is where density is below T (a bubble); default: above T ("high")
-  --strategy NAME    parallel fill strategy: STRATEGIES (default wavefront)
+  --strategy NAME    distance fill: STRATEGIES (default feature_transform)
   --block-size B     block edge in points for the fill, [2, 256] (default 16)
   --first-order      plain first-order Godunov fill instead of closest-point propagation
   --threads N        worker threads, [0, 1024]; 0 = all cores (default 0)

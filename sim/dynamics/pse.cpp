@@ -35,21 +35,48 @@ struct Kernel {
 };
 
 // Gather over the cell list in slot order: packed[s] = (q, V) of the point in slot s. Out-of-order writes to
-// dqdt[order[s]] touch distinct elements.
+// dqdt[order[s]] touch distinct elements. Dense layout: candidates of each run are filtered branch-free into
+// a list first (the cutoff test is unpredictable), then the kernel is summed over the list, in the same
+// slot order as forEachNeighborSlot.
 template <typename Packed, typename Store>
 void gather(const CellList& cells, const std::vector<Packed>& packed, const Kernel& k, Store&& store) {
   const auto order = cells.order();
   const auto pos = cells.sortedPositions();
+  const float c2 = k.cutoff * k.cutoff;
   parallel::forRange(
       0, cells.size(),
       [&](std::size_t b, std::size_t e) {
+        std::vector<std::uint32_t> idx;
+        std::vector<float> rr;
         for (std::size_t s = b; s < e; ++s) {
           const Packed pi = packed[s];
+          const glm::vec3 p = pos[s];
           decltype(pi.q) acc{0.0f};
-          cells.forEachNeighborSlot(pos[s], k.cutoff, [&](std::uint32_t t, float r2) {
-            const Packed& pj = packed[t];
-            acc += (pj.q - pi.q) * (pj.v * std::exp(-r2 * k.invEps2));
-          });
+          if (!cells.hashed()) {
+            std::size_t n = 0;
+            cells.forEachCandidateRun(p, k.cutoff, [&](std::uint32_t s0, std::uint32_t s1) {
+              if (idx.size() < n + (s1 - s0)) {
+                idx.resize(2 * (n + (s1 - s0)));
+                rr.resize(idx.size());
+              }
+              for (std::uint32_t t = s0; t < s1; ++t) {
+                const glm::vec3 d = p - pos[t];
+                const float r2 = glm::dot(d, d);
+                idx[n] = t;
+                rr[n] = r2;
+                n += r2 <= c2 ? 1 : 0;
+              }
+            });
+            for (std::size_t m = 0; m < n; ++m) {
+              const Packed& pj = packed[idx[m]];
+              acc += (pj.q - pi.q) * (pj.v * std::exp(-rr[m] * k.invEps2));
+            }
+          } else {
+            cells.forEachNeighborSlot(p, k.cutoff, [&](std::uint32_t t, float r2) {
+              const Packed& pj = packed[t];
+              acc += (pj.q - pi.q) * (pj.v * std::exp(-r2 * k.invEps2));
+            });
+          }
           store(order[s], acc * k.scale);
         }
       },
@@ -81,7 +108,12 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
   if (n == 0) return;
   const auto order = cells.order();
   std::vector<PackedVec> packed(n);
-  parallel::forEach(0, n, [&](std::size_t s) { packed[s] = {q[order[s]], volume[order[s]]}; }, 4096);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t s) {
+        packed[s] = {q[order[s]], volume[order[s]]};
+      },
+      4096);
   gather(cells, packed, Kernel(nu, epsilon, cutoffRatio),
          [&](std::uint32_t i, const glm::vec3& r) { dqdt[i] = r; });
 }
@@ -93,7 +125,12 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
   if (n == 0) return;
   const auto order = cells.order();
   std::vector<PackedScalar> packed(n);
-  parallel::forEach(0, n, [&](std::size_t s) { packed[s] = {q[order[s]], volume[order[s]]}; }, 4096);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t s) {
+        packed[s] = {q[order[s]], volume[order[s]]};
+      },
+      4096);
   gather(cells, packed, Kernel(nu, epsilon, cutoffRatio), [&](std::uint32_t i, float r) { dqdt[i] = r; });
 }
 

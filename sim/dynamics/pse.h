@@ -30,7 +30,9 @@ namespace eddy {
 
 inline constexpr float kPseCutoffRatio = 3.0f;  // cutoff = 3 eps: 99.7% of the kernel's second moment
 
-inline float pseCutoff(float epsilon, float cutoffRatio = kPseCutoffRatio) { return cutoffRatio * epsilon; }
+inline float pseCutoff(float epsilon, float cutoffRatio = kPseCutoffRatio) {
+  return cutoffRatio * epsilon;
+}
 
 // C in eta(z) = C exp(-|z|^2) for a kernel truncated at cutoffRatio (dimensionless).
 double pseKernelConstant(float cutoffRatio = kPseCutoffRatio);
@@ -44,7 +46,8 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
 
 // max_i nu / eps^2 * sum_{j != i} V_j eta_eps(r_ij) (1/s): explicit Euler, RK2 and RK3 steps of PSE are
 // stable for dt <= 1 / pseMaxRate (the operator is symmetric in the V-weighted inner product, so its
-// eigenvalues are real, <= 0 and >= -2 * pseMaxRate). Returns 0 for fewer than two particles. Cost as pseRates.
+// eigenvalues are real, <= 0 and >= -2 * pseMaxRate). Returns 0 for fewer than two particles. Cost as
+// pseRates.
 float pseMaxRate(std::span<const glm::vec3> x, std::span<const float> volume, const CellList& cells, float nu,
                  float epsilon, float cutoffRatio = kPseCutoffRatio);
 

@@ -28,14 +28,17 @@ struct Dropped {
   double density = 0.0;
 };
 
-inline float at(const std::vector<float>& v, std::size_t i) { return i < v.size() ? v[i] : 0.0f; }
+inline float at(const std::vector<float>& v, std::size_t i) {
+  return i < v.size() ? v[i] : 0.0f;
+}
 
 bool lexLess(const glm::ivec3& a, const glm::ivec3& b) {
   return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
 }
 
 // dst = src dilated by a window of 4 along `axis`: dst[n] = OR src[n-3..n]; dst is 3 longer on that axis.
-void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis, std::vector<unsigned char>& dst) {
+void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis,
+            std::vector<unsigned char>& dst) {
   glm::ivec3 out = dims;
   out[axis] += 3;
   dst.assign(std::size_t(out.x) * out.y * out.z, 0);
@@ -51,7 +54,8 @@ void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis, st
               glm::ivec3 q = p;
               q[axis] -= d;
               if (q[axis] < 0 || q[axis] >= dims[axis]) continue;
-              m = src[std::size_t(q.x) + std::size_t(dims.x) * (std::size_t(q.y) + std::size_t(dims.y) * q.z)];
+              m = src[std::size_t(q.x) +
+                      std::size_t(dims.x) * (std::size_t(q.y) + std::size_t(dims.y) * q.z)];
             }
             dst[std::size_t(x) + std::size_t(out.x) * (std::size_t(y) + std::size_t(out.y) * zz)] = m;
           }
@@ -80,8 +84,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
       0, n,
       [&](std::size_t s) {
         const std::size_t i = order[s];
-        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i], in.volume[i], at(in.densityExcess, i),
-                  at(in.temperature, i), at(in.fuel, i)};
+        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i],       in.volume[i],
+                  at(in.densityExcess, i),        at(in.temperature, i), at(in.fuel, i)};
       },
       4096);
   const Maxima mx = parallel::reduce(
@@ -111,7 +115,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
         0, n,
         [&](std::size_t s) {
           const glm::ivec3 c = CellList::cellOfLattice(src[s].u) - lo;
-          const std::size_t k = std::size_t(c.x) + std::size_t(d.x) * (std::size_t(c.y) + std::size_t(d.y) * c.z);
+          const std::size_t k =
+              std::size_t(c.x) + std::size_t(d.x) * (std::size_t(c.y) + std::size_t(d.y) * c.z);
           std::atomic_ref<unsigned char>(mask_[k]).store(1, std::memory_order_relaxed);
         },
         4096);
@@ -168,7 +173,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
             for (int x = k.x - 2; x <= k.x + 1; ++x)
               cells_.forEachInCell(glm::ivec3(x, y, z), [&](std::uint32_t s) {
                 const Source& p = src[s];
-                const double wt = m4prime(p.u.x - k.x) * m4prime(p.u.y - k.y) * m4prime(p.u.z - k.z) * p.volume;
+                const double wt =
+                    m4prime(p.u.x - k.x) * m4prime(p.u.y - k.y) * m4prime(p.u.z - k.z) * p.volume;
                 w += wt * glm::dvec3(p.omega);
                 r += wt * p.rho;
                 t += wt * p.temp;
@@ -202,7 +208,9 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
           }
         return d;
       },
-      [](const Dropped& a, const Dropped& b) { return Dropped{a.strength + b.strength, a.density + b.density}; });
+      [](const Dropped& a, const Dropped& b) {
+        return Dropped{a.strength + b.strength, a.density + b.density};
+      });
   stats.droppedStrength = dropped.strength;
   stats.droppedDensity = dropped.density;
 

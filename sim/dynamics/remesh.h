@@ -25,15 +25,15 @@
 namespace eddy {
 
 struct RemeshSettings {
-  float spacing = 0.0f;           // h, m; must be > 0
-  glm::vec3 origin{0.0f};         // a lattice node, m
-  float dropThreshold = 1e-4f;    // relative to each field's input maximum; 0 keeps every non-zero node
+  float spacing = 0.0f;         // h, m; must be > 0
+  glm::vec3 origin{0.0f};       // a lattice node, m
+  float dropThreshold = 1e-4f;  // relative to each field's input maximum; 0 keeps every non-zero node
 };
 
 struct RemeshStats {
-  std::size_t input = 0;        // vortons in
-  std::size_t nodes = 0;        // lattice nodes touched by some kernel
-  std::size_t kept = 0;         // vortons out
+  std::size_t input = 0;            // vortons in
+  std::size_t nodes = 0;            // lattice nodes touched by some kernel
+  std::size_t kept = 0;             // vortons out
   glm::dvec3 droppedStrength{0.0};  // sum of omega h^3 over dropped nodes, m^3/s
   double droppedDensity = 0.0;      // sum of density excess h^3 over dropped nodes, kg
 };

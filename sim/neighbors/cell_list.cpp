@@ -44,7 +44,9 @@ void exclusiveScan(std::vector<std::uint32_t>& v, std::size_t n) {
 
 }  // namespace
 
-void CellList::build(std::span<const glm::vec3> x, float cellSize) { build(x, cellSize, glm::vec3(NAN)); }
+void CellList::build(std::span<const glm::vec3> x, float cellSize) {
+  build(x, cellSize, glm::vec3(NAN));
+}
 
 void CellList::build(std::span<const glm::vec3> x, float cellSize, const glm::vec3& origin) {
   if (!(cellSize > 0.0f) || !std::isfinite(cellSize))
@@ -74,7 +76,9 @@ void CellList::build(std::span<const glm::vec3> x, float cellSize, const glm::ve
         }
         return r;
       },
-      [](const Box& a, const Box& b) { return Box{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi), a.finite && b.finite}; });
+      [](const Box& a, const Box& b) {
+        return Box{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi), a.finite && b.finite};
+      });
   if (!box.finite) throw NonFiniteError("cell list: a particle position is not finite");
   const glm::vec3 o = std::isnan(origin.x) ? box.lo : origin;
   ox_ = o.x;
@@ -84,13 +88,13 @@ void CellList::build(std::span<const glm::vec3> x, float cellSize, const glm::ve
   const glm::dvec3 uLo = lattice(box.lo), uHi = lattice(box.hi);
   for (int a = 0; a < 3; ++a) {
     if (std::abs(std::floor(uLo[a])) >= kMaxCell || std::abs(std::floor(uHi[a])) >= kMaxCell)
-      throw InputError("cell list: particles lie more than 2^30 cells (cell size " + std::to_string(cellSize) +
-                       " m) from the origin along an axis");
+      throw InputError("cell list: particles lie more than 2^30 cells (cell size " +
+                       std::to_string(cellSize) + " m) from the origin along an axis");
   }
   lo_ = cellOfLattice(uLo);
   const glm::ivec3 hiCell = cellOfLattice(uHi);
-  const double cells = (double(hiCell.x - lo_.x) + 1.0) * (double(hiCell.y - lo_.y) + 1.0) *
-                       (double(hiCell.z - lo_.z) + 1.0);
+  const double cells =
+      (double(hiCell.x - lo_.x) + 1.0) * (double(hiCell.y - lo_.y) + 1.0) * (double(hiCell.z - lo_.z) + 1.0);
   const std::size_t maxDense = maxDenseCells_ ? maxDenseCells_ : 8 * n + 4096;
   hashed_ = cells > double(maxDense);
   std::size_t buckets;

@@ -10,13 +10,15 @@
 namespace eddy::surface {
 namespace {
 
-// Columns processed together by the y and z passes: one 64-byte line of floats per lattice row, so the
-// strided walk along y or z reads and writes whole cache lines instead of 4 bytes of each.
-constexpr int kTile = 16;
+// Columns processed together by the y and z passes (up to a whole x row): the strided walk along y or z then
+// reads and writes contiguous runs of up to 512 bytes per lattice row instead of 4 bytes of each, which
+// the prefetcher streams (16-column tiles left the z pass 2.4x slower than the y pass: one TLB and cache
+// miss per 64 bytes at a 64 KiB stride).
+constexpr int kTile = 128;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 void ensure(FeatureTransform::Scratch& s, int n) {
-  const std::size_t tileSize = std::size_t(n) * kTile;
+  const std::size_t tileSize = std::size_t(n) * std::size_t(kTile);
   if (s.height.size() < tileSize) {
     s.height.resize(tileSize);
     s.feature.resize(tileSize);
@@ -28,7 +30,8 @@ void ensure(FeatureTransform::Scratch& s, int n) {
     s.vertex.resize(std::size_t(n));
     s.apex.resize(std::size_t(n));
     s.owner.resize(std::size_t(n));
-    s.from.resize(std::size_t(n));
+    s.cutNum.resize(std::size_t(n));
+    s.cutDen.resize(std::size_t(n));
   }
 }
 
@@ -51,6 +54,11 @@ void dilate(const std::uint8_t* in, std::uint8_t* out, int n, std::size_t stride
   }
 }
 
+template <typename T>
+inline void copyTile(T* dst, const T* src, int w) {
+  std::memcpy(dst, src, std::size_t(w) * sizeof(T));
+}
+
 // One tile of up to kTile adjacent x-columns of a y or z line pass: element (column c, line position q) is
 // at base + c + q * stride. Input rows whose flag is clear are empty (no feature within reach); output rows
 // whose flag is clear are not written (the next pass will not read them). height/feature are updated in
@@ -62,37 +70,44 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
   for (int q = 0; q < n; ++q) {
     if (!inFlag[std::size_t(q) * flagStride]) continue;
     const std::size_t at = base + std::size_t(q) * stride;
-    std::memcpy(&s.height[std::size_t(rows) * kTile], height + at, std::size_t(w) * sizeof(float));
-    std::memcpy(&s.feature[std::size_t(rows) * kTile], feature + at, std::size_t(w) * sizeof(std::int32_t));
+    copyTile(&s.height[std::size_t(rows) * kTile], height + at, w);
+    copyTile(&s.feature[std::size_t(rows) * kTile], feature + at, w);
     s.rows[std::size_t(rows)] = q;
     ++rows;
   }
   int* vertex = s.vertex.data();
   float* apex = s.apex.data();
   std::int32_t* owner = s.owner.data();
-  float* from = s.from.data();
+  double* cutNum = s.cutNum.data();
+  double* cutDen = s.cutDen.data();
   for (int c = 0; c < w; ++c) {
     // Lower envelope of the parabolas (x - q)^2 + f(q) over the non-empty rows, in ascending q; a parabola
-    // is dropped when the new one is below it over its whole interval (the classic test s <= from[top]).
+    // is dropped when the new one is below it over its whole interval (the classic test s <= cut[top]).
+    // Each interval's left end s = num / den is kept as the fraction and compared by cross-multiplying
+    // (den > 0): no division on the dependent chain (it was the pass's bottleneck), and exact in double for
+    // integer heights.
     int top = -1;
     for (int r = 0; r < rows; ++r) {
       const float fq = s.height[std::size_t(r) * kTile + std::size_t(c)];
       if (!(fq <= limit2)) continue;  // no feature, or one that cannot bring any point into the band
       const int q = s.rows[std::size_t(r)];
-      const float qf = float(q);
-      float cut = -kInf;
+      const double qd = double(q), hq = double(fq) + qd * qd;
+      double num = -1.0, den = 0.0;  // -infinity
       while (top >= 0) {
-        const float v = float(vertex[top]);
-        cut = ((fq + qf * qf) - (apex[top] + v * v)) / (2.0f * (qf - v));
-        if (cut > from[top]) break;
+        const double v = double(vertex[top]);
+        num = hq - (double(apex[top]) + v * v);
+        den = 2.0 * (qd - v);
+        if (num * cutDen[top] > cutNum[top] * den) break;  // s > from[top]: keep it
         --top;
-        cut = -kInf;
+        num = -1.0;
+        den = 0.0;
       }
       ++top;
       vertex[top] = q;
       apex[top] = fq;
       owner[top] = s.feature[std::size_t(r) * kTile + std::size_t(c)];
-      from[top] = cut;
+      cutNum[top] = num;
+      cutDen[top] = den;
     }
     int e = 0;
     for (int q = 0; q < n; ++q) {
@@ -100,9 +115,10 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
       float hq = kInf;
       std::int32_t fq = -1;
       if (top >= 0) {
-        const float qf = float(q);
-        while (e < top && from[e + 1] < qf) ++e;  // ties at a boundary stay with the earlier parabola
-        const float d = qf - float(vertex[e]);
+        const double qd = double(q);
+        // ties at a boundary stay with the earlier parabola
+        while (e < top && cutNum[e + 1] < qd * cutDen[e + 1]) ++e;
+        const float d = float(q) - float(vertex[e]);
         const float hh = d * d + apex[e];
         if (hh <= limit2) {
           hq = hh;
@@ -116,8 +132,8 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
   for (int q = 0; q < n; ++q) {
     if (!outFlag[std::size_t(q) * flagStride]) continue;
     const std::size_t at = base + std::size_t(q) * stride;
-    std::memcpy(height + at, &s.outHeight[std::size_t(q) * kTile], std::size_t(w) * sizeof(float));
-    std::memcpy(feature + at, &s.outFeature[std::size_t(q) * kTile], std::size_t(w) * sizeof(std::int32_t));
+    copyTile(height + at, &s.outHeight[std::size_t(q) * kTile], w);
+    copyTile(feature + at, &s.outFeature[std::size_t(q) * kTile], w);
   }
 }
 
@@ -225,7 +241,6 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
   const float* dist = ws.dist.data();
   const std::int32_t* source = ws.source.data();
   const SurfacePoint* pts = ws.sources.data();
-  const std::int32_t none = ws.none();
   const float polish2 = kPolishRadius * kPolishRadius;
   const float clampW = clampCells * h;
   parallel::forEach(
@@ -242,8 +257,8 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
         for (int i = 0; i < nx; ++i) {
           const std::size_t p = base + std::size_t(i);
           float d;
-          if (pinned[p] || source[p] != none) {
-            d = dist[p];  // identified (pinned, or best of the 26 neighbours' samples)
+          if (pinned[p]) {
+            d = dist[p];  // as identified
           } else if (feature[p] < 0) {
             d = kFar;
           } else {
@@ -251,14 +266,16 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
             const glm::vec3 P{float(i), float(j), float(k)};
             float best = distance2(pts[source[f]], P);
             if (height[p] <= polish2) {
-              const std::size_t q = std::size_t(f);
-              const int fi = int(q % sy), fj = int((q / sy) % std::size_t(ny)), fk = int(q / sz);
+              // The samples of the nearest pinned points of the 6 face neighbours: where the nearest
+              // lattice point and the nearest sample disagree, a neighbour's choice usually holds the
+              // better sample (one Jacobi closest-point exchange, read-only, so order-independent).
               const std::size_t off[3] = {1, sy, sz};
-              const int c[3] = {fi, fj, fk}, m[3] = {nx, ny, nz};
+              const int c[3] = {i, j, k}, m[3] = {nx, ny, nz};
               for (int a = 0; a < 3; ++a) {
-                if (c[a] > 0 && pinned[q - off[a]]) best = std::min(best, distance2(pts[source[q - off[a]]], P));
-                if (c[a] + 1 < m[a] && pinned[q + off[a]])
-                  best = std::min(best, distance2(pts[source[q + off[a]]], P));
+                const std::int32_t lo = c[a] > 0 ? feature[p - off[a]] : -1;
+                const std::int32_t hi = c[a] + 1 < m[a] ? feature[p + off[a]] : -1;
+                if (lo >= 0 && lo != f) best = std::min(best, distance2(pts[source[lo]], P));
+                if (hi >= 0 && hi != f) best = std::min(best, distance2(pts[source[hi]], P));
               }
             }
             d = std::sqrt(best);

@@ -1,24 +1,28 @@
 // Fast fill for the surface stage: exact Euclidean feature transform of the pinned points, then the
 // tangent-disc distance to the nearest pinned point's surface sample (strategy "feature_transform").
 //
-// Promise: after identifySurface, `fill` writes the final signed, clamped field (world units, negative
-// inside, |value| <= clampCells * h) for every grid point, in one call, with no sweeping iterations:
-//  - pinned points: their identified distance, unchanged;
-//  - points next to a pinned point (26-neighbourhood): identification's best of its 26 neighbours' samples;
-//  - other points: d = sqrt(distance2(sample of the nearest pinned lattice point, x)); within polishRadius
-//    cells that sample is compared with the samples of the pinned face neighbours of that lattice point
-//    (the nearest pinned lattice point is not always the one whose sample is nearest; far from the surface
-//    that mismatch is second order);
-//  - points farther than maxDistance (+2 cells of slack) from every pinned point: the clamp, without work.
-// The nearest pinned lattice point is exact (squared lattice distance, ties to the first parabola in the
-// lower envelope, i.e. a fixed order): separable lower envelopes of parabolas (Felzenszwalb & Huttenlocher
-// 2012) along x per row, then y, then z, each line computed by one task in a fixed order, so the result is
+// Promise: after identifySurface (called with seedDiagonal = false: this fill does not need pass 4), `fill`
+// writes the final signed, clamped field (world units, negative inside, |value| <= clampCells * h) for every
+// grid point, in one call, with no sweeping iterations:
+//  - pinned points: their identified distance, unchanged (bitwise the value the sweeping fills give them);
+//  - other points: d = sqrt(min distance2(sample, x)) over the sample of the nearest pinned lattice point
+//    and, within kPolishRadius cells of it, the samples of the nearest pinned points of the 6 face
+//    neighbours (the nearest pinned lattice point is not always the one whose sample is nearest, e.g. across
+//    rounded edges; one read-only closest-point exchange fixes it, and far away the mismatch is second
+//    order);
+//  - points farther than maxDistance + 2 cells from every pinned point: the clamp, without further work.
+// The nearest pinned lattice point is exact (squared lattice distance; ties to the first parabola of the
+// lower envelope, a fixed order): separable lower envelopes of parabolas (Felzenszwalb & Huttenlocher 2012)
+// along x per row, then y, then z, each line computed by one task in a fixed order, so the result is
 // bitwise identical for any thread count. ws.dist and ws.source of free points are left as identification
 // wrote them (the field goes straight to `out`).
-// Cost: O(N) — 3 line passes over the reached rows (8 bytes read + 8 written per point and pass) and one
-// output pass; in a narrow band only rows within reach of a pinned point are read or written (a row flag per
-// pass), the rest of the grid costs one store per point. Buffers (8 bytes per point, plus per-thread line
-// scratch) grow only, so per-frame use with a fixed grid size allocates nothing.
+// Accuracy (tests/surface, 64^3 and 96^3 analytic shapes): within 3 h max <= 0.21 h, mean <= 0.016 h; whole
+// grid mean <= 0.031 h. Cost: O(N), no iterations — 3 line passes (the y and z passes gather up to 128 x
+// columns at a time, so every strided access is a contiguous run of up to 512 bytes) and one output pass
+// (one or a few tangent-disc distances per point); ~25 ns per point at 128^3 on the shared 2-core box,
+// against ~600 for the sweeps. With a finite band, only rows within reach of a pinned point are read or
+// written (a flag per row and pass); the others cost one store per point. Buffers (8 bytes per point, row
+// flags, per-thread line scratch) grow only, so per-frame use at a fixed grid size allocates nothing.
 #pragma once
 
 #include <cstddef>
@@ -37,19 +41,20 @@ class FeatureTransform {
   // every value, in cells; h: the grid spacing (the output is in world units); out: ws.shape.count() floats.
   void fill(const Workspace& ws, float maxDistance, float clampCells, float h, float* out);
 
-  // Points whose nearest pinned point is within this many cells get the polish (see above).
-  static constexpr float kPolishRadius = 3.5f;
+  // Points whose nearest pinned point is within this many cells get the polish (see above). 3.5 left the
+  // issue-2 bound (<= 0.5 h within 5 h) broken on the rounded box at 64^3 (0.59 h); 4.5 and up reach 0.17 h.
+  static constexpr float kPolishRadius = 5.0f;
 
   struct Scratch {  // one line tile: gathered input, lower envelope, output
     std::vector<float> height;
     std::vector<std::int32_t> feature;
     std::vector<float> outHeight;
     std::vector<std::int32_t> outFeature;
-    std::vector<int> rows;       // non-empty input rows of the tile, ascending
-    std::vector<int> vertex;     // envelope: line position of each parabola
-    std::vector<float> apex;     // envelope: height of each parabola
-    std::vector<std::int32_t> owner;  // envelope: feature of each parabola
-    std::vector<float> from;     // envelope: left end of each parabola's interval
+    std::vector<int> rows;               // non-empty input rows of the tile, ascending
+    std::vector<int> vertex;             // envelope: line position of each parabola
+    std::vector<float> apex;             // envelope: height of each parabola
+    std::vector<std::int32_t> owner;     // envelope: feature of each parabola
+    std::vector<double> cutNum, cutDen;  // envelope: left end of each parabola's interval, as a fraction
   };
 
  private:

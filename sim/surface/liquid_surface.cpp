@@ -91,7 +91,7 @@ SurfaceStats LiquidSurface::compute(const UniformGrid<float>& density, const Sur
   SurfaceStats stats;
   auto t0 = std::chrono::steady_clock::now();
   const surface::Identification id =
-      surface::identifySurface(density, settings.threshold, settings.liquidIsDense, ws);
+      surface::identifySurface(density, settings.threshold, settings.liquidIsDense, ws, !featureTransform);
   stats.identifyMs = msSince(t0);
   stats.hasSurface = id.hasSurface;
   stats.pinned = id.pinned;

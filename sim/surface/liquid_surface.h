@@ -22,7 +22,11 @@ struct SurfaceSettings {
       std::numeric_limits<float>::infinity();  // |sdf| clamp in world units; infinity = unbounded
   float tolerance = 1e-4f;  // sweeping stops when no value changes by more than tolerance * spacing
   int maxIterations = 64;   // cap on rounds of 8 sweeps
-  std::string strategy = "wavefront";  // name of the parallel fill strategy, see LiquidSurface::strategies()
+  // Name of the fill, see LiquidSurface::strategies(): "feature_transform" (default: an exact Euclidean
+  // feature transform, non-iterative, feature_transform.h) or a fast-sweeping schedule ("wavefront",
+  // "hyperplane", "serial"), the Eikonal reference.
+  std::string strategy = "feature_transform";
+                                       // that ignores tolerance, maxIterations, blockSize and closestPoint
   // Added for issue 3 (defaults keep the meaning above):
   int blockSize = 16;        // edge, in points, of the cubic blocks the fill schedules (2..256); values agree
                              // across block sizes to within the tolerance

@@ -102,7 +102,7 @@ inline float pinnedDistance(const float* phi, const Lattice& L, const int c[3], 
 }  // namespace
 
 Identification identifySurface(const UniformGrid<float>& density, float threshold, bool liquidIsDense,
-                               Workspace& ws) {
+                               Workspace& ws, bool seedDiagonal) {
   const GridShape& shape = density.shape();
   ws.prepare(shape);
   const std::size_t n = shape.count();
@@ -194,8 +194,9 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   // points. The sweeps exchange closest points between face neighbours only, and where the surface runs
   // diagonally a point 0.7 cells from it may have no pinned face neighbour; without this it starts ~0.7 cells
   // too far.
+  // (Skipped, as an empty loop, for the feature-transform fill, which polishes those points itself.)
   const SurfacePoint* pts = ws.sources.data();
-  parallel::forEach(0, std::size_t(shape.nz), [&](std::size_t k) {
+  parallel::forEach(0, seedDiagonal ? std::size_t(shape.nz) : 0, [&](std::size_t k) {
     const int kk = int(k);
     for (int j = 0; j < shape.ny; ++j) {
       bool near = false;

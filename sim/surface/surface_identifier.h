@@ -28,7 +28,9 @@ struct Identification {
 };
 
 // Throws InputError naming the first (flat order) non-finite density value as (i, j, k).
+// seedDiagonal = false skips pass 4 (seeding the free 26-neighbours of pinned points), which only the
+// sweeping fills need; those points then keep dist = kFar, source = none().
 Identification identifySurface(const UniformGrid<float>& density, float threshold, bool liquidIsDense,
-                               Workspace& ws);
+                               Workspace& ws, bool seedDiagonal = true);
 
 }  // namespace eddy::surface

@@ -1,7 +1,8 @@
 // Surface identification + Eikonal fill on the 6-blob field and a falling-drop field, 64^3..256^3.
 // Each run is one LiquidSurface::compute (buffers reused, as per frame); counters give the identification and
 // fill medians-by-mean in ms and ns per voxel. Args: field (0 = six blobs, 1 = drop), n, threads,
-// band (0 = full grid, else maxDistance in cells), strategy index into LiquidSurface::strategies().
+// band (0 = full grid, else maxDistance in cells), strategy index into LiquidSurface::strategies()
+// (0 wavefront, 1 hyperplane, 2 serial, 3 feature_transform).
 #include <map>
 #include <memory>
 #include <utility>
@@ -64,7 +65,7 @@ void args(benchmark::internal::Benchmark* b) {
   for (int which : {0, 1})
     for (int n : {64, 128, 256})
       for (int band : {0, 4})
-        for (int strategy : {0, 1})
+        for (int strategy : {0, 1, 3})  // wavefront, hyperplane, feature_transform
           for (int threads : {1, 2}) b->Args({which, n, threads, band, strategy});
 }
 

@@ -134,3 +134,41 @@ TEST(World, SceneErrorsNameFileAndField) {
 
 }  // namespace
 }  // namespace eddy
+
+namespace eddy {
+namespace {
+
+TEST(World, ViscousRingConservesTotalVorticityAndLosesEnstrophy) {
+  World w;
+  w.load(ringScene(), 1, std::vector<std::string>{"fluid.viscosity=0.002"});
+  const double enstrophy0 = w.stats().diagnostics.enstrophy;
+  double absVorticity = 0.0;
+  for (std::size_t i = 0; i < w.vortons().size(); ++i) {
+    absVorticity += glm::length(w.vortons().vorticity[i]) * w.vortons().volume[i];
+  }
+  for (int n = 0; n < 10; ++n) w.step();
+  EXPECT_LT(w.stats().diagnostics.enstrophy, 0.999 * enstrophy0);  // viscosity dissipates
+  EXPECT_LT(glm::length(w.stats().diagnostics.totalVorticity), 1e-5 * absVorticity);  // PSE exchanges, never creates
+  EXPECT_GT(w.profiler().currentFrameJson()["diffusion"].get<double>(), 0.0);
+}
+
+TEST(World, RemeshingKeepsImpulseAndMass) {
+  World plain, remeshed;
+  plain.load(dropScene());
+  remeshed.load(dropScene(), 1, std::vector<std::string>{"remesh.period=5", "remesh.threshold=0"});
+  for (int n = 0; n < 5; ++n) {
+    plain.step();
+    remeshed.step();  // step 5 remeshes onto the lattice after advecting
+  }
+  EXPECT_GT(remeshed.profiler().currentFrameJson()["remesh"].get<double>(), 0.0);
+  EXPECT_NE(remeshed.vortons().size(), plain.vortons().size());
+  // M4' conserves the total, first and second moments: the same mass and impulse as without remeshing.
+  const Diagnostics& a = plain.stats().diagnostics;
+  const Diagnostics& b = remeshed.stats().diagnostics;
+  EXPECT_NEAR(b.mass, a.mass, 1e-4 * a.mass);
+  EXPECT_NEAR(b.linearImpulse.y, a.linearImpulse.y, 1e-3 * std::abs(a.linearImpulse.y));
+  EXPECT_NEAR(b.totalVorticity.x, a.totalVorticity.x, 1e-3 * glm::length(a.linearImpulse));
+}
+
+}  // namespace
+}  // namespace eddy

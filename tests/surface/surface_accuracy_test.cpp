@@ -1,6 +1,7 @@
 // Accuracy of identification + fill against exact signed distance functions (independent analytic truth).
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -68,7 +69,14 @@ struct Case {
   bool bubble;
 };
 
-Errors run(const Case& c, int n, SurfaceSettings s = {}) {
+// The sweeping reference (the default fill is feature_transform, tested by FeatureTransformField below).
+SurfaceSettings sweeping() {
+  SurfaceSettings s;
+  s.strategy = "wavefront";
+  return s;
+}
+
+Errors run(const Case& c, int n, SurfaceSettings s = sweeping()) {
   const GridGeometry g = testfields::cube(n);
   const UniformGrid<float> density = testfields::densityFromSdf(g, c.sdf, 3.0f * g.spacing, c.bubble);
   s.liquidIsDense = !c.bubble;
@@ -78,11 +86,12 @@ Errors run(const Case& c, int n, SurfaceSettings s = {}) {
   EXPECT_TRUE(st.hasSurface);
   const Errors e = measure(density, sdf, c.sdf, c.bubble);
   std::printf(
-      "[%-14s n=%d cp=%d] pinned max %.4f h | 3h band max %.4f mean %.4f h | 5h max %.4f h | grid mean %.4f "
+      "[%-14s n=%d %s cp=%d] pinned max %.4f h | 3h band max %.4f mean %.4f h | 5h max %.4f h | grid mean "
+      "%.4f "
       "max "
       "%.4f h | rounds %d\n",
-      c.name, n, int(s.closestPoint), e.pinnedMax, e.bandMax, e.bandMean, e.band5Max, e.gridMean, e.gridMax,
-      st.iterations);
+      c.name, n, s.strategy.c_str(), int(s.closestPoint), e.pinnedMax, e.bandMax, e.bandMean, e.band5Max,
+      e.gridMean, e.gridMax, st.iterations);
   return e;
 }
 
@@ -120,8 +129,34 @@ TEST_P(ExactField, MatchesAnalyticDistance) {
 INSTANTIATE_TEST_SUITE_P(Shapes, ExactField, ::testing::Range(0, int(std::size(kCases))),
                          [](const auto& info) { return std::string(kCases[info.param].name); });
 
-TEST(ExactField, FirstOrderGodunovForComparison) {
+// The feature-transform fill against the same truth and the same issue-3 bounds.
+class FeatureTransformField : public ::testing::TestWithParam<int> {};
+
+TEST_P(FeatureTransformField, MatchesAnalyticDistance) {
+  const Case& c = kCases[GetParam()];
   SurfaceSettings s;
+  s.strategy = "feature_transform";
+  for (int n : {64, 96}) {
+    const Errors e = run(c, n, s);
+    EXPECT_EQ(e.wrongSigns, 0);
+    EXPECT_LE(e.pinnedMax, 0.1);  // issue 2
+    EXPECT_LE(e.band5Max, 0.5);   // issue 2
+    EXPECT_LE(e.bandMax, 0.25);   // issue 3
+    EXPECT_LE(e.bandMean, 0.03);  // issue 3
+    EXPECT_LE(e.gridMean, 0.1);   // issue 3
+    // What this implementation reaches (64^3 and 96^3, with a margin): see the printed numbers.
+    EXPECT_LE(e.pinnedMax, 0.08);
+    EXPECT_LE(e.band5Max, 0.3);
+    EXPECT_LE(e.bandMean, 0.02);
+    EXPECT_LE(e.gridMean, 0.05);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, FeatureTransformField, ::testing::Range(0, int(std::size(kCases))),
+                         [](const auto& info) { return std::string(kCases[info.param].name); });
+
+TEST(ExactField, FirstOrderGodunovForComparison) {
+  SurfaceSettings s = sweeping();
   s.closestPoint = false;
   const Errors e = run(kCases[0], 64, s);
   EXPECT_EQ(e.wrongSigns, 0);
@@ -131,16 +166,24 @@ TEST(ExactField, FirstOrderGodunovForComparison) {
   EXPECT_GT(e.gridMean, run(kCases[0], 64).gridMean);
 }
 
-TEST(ExactField, NarrowBandIsAccurateInsideAndClampedOutside) {
+class NarrowBand : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(NarrowBand, IsAccurateInsideAndClampedOutside) {
   const GridGeometry g = testfields::cube(64);
   const float h = g.spacing;
   const Sdf truth = kCases[3].sdf;
   const UniformGrid<float> density = testfields::densityFromSdf(g, truth, 3.0f * h);
   SurfaceSettings s;
   s.maxDistance = 4.0f * h;
+  s.strategy = GetParam();
   LiquidSurface surface;
   UniformGrid<float> sdf;
   surface.compute(density, s, sdf);
+  // Unbounded run of the same strategy: inside the band the clamp must not change a value.
+  SurfaceSettings unbounded = s;
+  unbounded.maxDistance = std::numeric_limits<float>::infinity();
+  UniformGrid<float> full;
+  LiquidSurface().compute(density, unbounded, full);
   double bandMax = 0;
   for (int k = 0; k < 64; ++k)
     for (int j = 0; j < 64; ++j)
@@ -148,13 +191,18 @@ TEST(ExactField, NarrowBandIsAccurateInsideAndClampedOutside) {
         const float t = truth(g.position(i, j, k)), v = sdf.at(i, j, k);
         ASSERT_LE(std::fabs(v), s.maxDistance * (1 + 1e-6f));
         if (std::fabs(t) <= 3 * h) bandMax = std::max(bandMax, double(std::fabs(v - t) / h));
+        if (std::fabs(full.at(i, j, k)) < 0.9f * s.maxDistance && std::string(GetParam()) != "wavefront") {
+          ASSERT_EQ(v, full.at(i, j, k)) << i << " " << j << " " << k;
+        }
         if (std::fabs(t) >= 4.5f * h) {
           ASSERT_EQ(std::fabs(v), s.maxDistance) << i << " " << j << " " << k;
         }
       }
-  std::printf("[band 4h] 3h band max %.4f h\n", bandMax);
+  std::printf("[band 4h %s] 3h band max %.4f h\n", GetParam(), bandMax);
   EXPECT_LE(bandMax, 0.25);
 }
+
+INSTANTIATE_TEST_SUITE_P(Strategies, NarrowBand, ::testing::Values("wavefront", "feature_transform"));
 
 // Halving h at least halves the absolute error at the same physical points (the coarse grid's points).
 TEST(Refinement, HalvingSpacingHalvesError) {

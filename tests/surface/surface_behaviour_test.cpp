@@ -53,12 +53,112 @@ TEST(Determinism, BitwiseAcrossThreadsAndStrategies) {
       s.maxDistance = band;
       const UniformGrid<float> ref = solve(density, "serial", 1, s);
       ASSERT_TRUE(allFinite(ref));
-      for (const std::string& name : LiquidSurface::strategies())
+      for (const std::string& name : LiquidSurface::strategies()) {
+        if (name == "feature_transform") continue;  // a different fill: its own test below
         for (int threads : {1, 2}) {
           EXPECT_TRUE(bitwiseEqual(ref, solve(density, name, threads, s)))
               << name << " threads=" << threads << " closestPoint=" << closestPoint << " band=" << band;
         }
+      }
     }
+}
+
+TEST(Determinism, FeatureTransformBitwiseAcrossThreads) {
+  for (const UniformGrid<float>& density :
+       {testfields::sixBlobs(oddBox()), testfields::fallingDrop(oddBox())})
+    for (float band : {std::numeric_limits<float>::infinity(), 0.08f}) {
+      SurfaceSettings s;
+      s.maxDistance = band;
+      const UniformGrid<float> ref = solve(density, "feature_transform", 1, s);
+      ASSERT_TRUE(allFinite(ref));
+      for (int threads : {2, 3}) {
+        EXPECT_TRUE(bitwiseEqual(ref, solve(density, "feature_transform", threads, s)))
+            << "threads=" << threads << " band=" << band;
+      }
+    }
+}
+
+// Pinned points keep exactly the identified value, so they agree bitwise with the sweeping fills.
+TEST(FeatureTransform, PinnedPointsMatchSweepingFill) {
+  const UniformGrid<float> density = testfields::sixBlobs(oddBox());
+  const UniformGrid<float> sweep = solve(density, "serial", 1), ft = solve(density, "feature_transform", 2);
+  const GridShape& g = density.shape();
+  long pinned = 0;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const bool in = density.at(i, j, k) > 0.5f;
+        bool pin = false;
+        const int c[3] = {i, j, k}, m[3] = {g.nx, g.ny, g.nz};
+        for (int a = 0; a < 3; ++a)
+          for (int d = -1; d <= 1; d += 2) {
+            int q[3] = {c[0], c[1], c[2]};
+            q[a] += d;
+            if (q[a] >= 0 && q[a] < m[a] && (density.at(q[0], q[1], q[2]) > 0.5f) != in) pin = true;
+          }
+        if (!pin) continue;
+        ++pinned;
+        ASSERT_EQ(ft.at(i, j, k), sweep.at(i, j, k)) << i << " " << j << " " << k;
+      }
+  EXPECT_GT(pinned, 100);
+}
+
+TEST(FeatureTransform, DegenerateGrids) {
+  SurfaceSettings s;
+  s.strategy = "feature_transform";
+  for (float band : {std::numeric_limits<float>::infinity(), 0.3f}) {
+    s.maxDistance = band;
+    {  // 1x1x1: no surface, inside
+      GridGeometry g;
+      g.shape = {1, 1, 1};
+      g.spacing = 0.1f;
+      UniformGrid<float> sdf;
+      const SurfaceStats st = LiquidSurface().compute(UniformGrid<float>(g, 1.0f), s, sdf);
+      EXPECT_FALSE(st.hasSurface);
+      ASSERT_EQ(sdf.size(), 1u);
+      EXPECT_TRUE(std::isfinite(sdf[0]));
+      EXPECT_LT(sdf[0], 0.0f);
+    }
+    {  // no surface: finite, outside, the clamp
+      UniformGrid<float> sdf;
+      const SurfaceStats st = LiquidSurface().compute(UniformGrid<float>(testfields::cube(9), 0.2f), s, sdf);
+      EXPECT_FALSE(st.hasSurface);
+      ASSERT_TRUE(allFinite(sdf));
+      for (float v : sdf.values()) EXPECT_GT(v, 0.0f);
+      if (std::isfinite(band)) {
+        EXPECT_EQ(sdf[0], band);
+      }
+    }
+    {  // N x 1 x 1 and 1 x N x 1 and 1 x 1 x N: a plane, exact
+      for (int axis = 0; axis < 3; ++axis) {
+        GridGeometry g;
+        g.shape = {axis == 0 ? 40 : 1, axis == 1 ? 40 : 1, axis == 2 ? 40 : 1};
+        g.spacing = 0.25f;
+        UniformGrid<float> density(g);
+        for (int i = 0; i < 40; ++i) density[std::size_t(i)] = 0.5f + 0.1f * (3.3f - 0.25f * float(i));
+        UniformGrid<float> sdf;
+        LiquidSurface().compute(density, s, sdf);
+        for (int i = 0; i < 40; ++i) {
+          const float want = std::min(0.25f * float(i) - 3.3f, s.maxDistance);
+          EXPECT_NEAR(sdf[std::size_t(i)], std::max(want, -s.maxDistance), 2e-5f) << axis << " i=" << i;
+        }
+      }
+    }
+  }
+}
+
+TEST(FeatureTransform, SecondComputeReusesBuffersAndRepeats) {
+  SurfaceSettings s;
+  s.strategy = "feature_transform";
+  const UniformGrid<float> density = testfields::sixBlobs(testfields::cube(33));
+  LiquidSurface surface;
+  UniformGrid<float> sdf;
+  surface.compute(density, s, sdf);
+  const std::vector<float> copy = sdf.values();
+  surface.compute(testfields::fallingDrop(testfields::cube(33)), s, sdf);
+  surface.compute(testfields::sixBlobs(testfields::cube(21)), s, sdf);  // smaller, then back
+  surface.compute(density, s, sdf);
+  EXPECT_EQ(std::memcmp(copy.data(), sdf.data(), copy.size() * sizeof(float)), 0);
 }
 
 TEST(Determinism, BlockSizeChangesValuesByAtMostTolerance) {

@@ -1,0 +1,174 @@
+// Remeshing with M4': conservation of total strength and of its first and second moments (exact for a
+// kernel reproducing quadratics), identity on particles already on the lattice, the threshold's bookkeeping,
+// and determinism across threads and layouts.
+#include <cstring>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "engine/parallel.h"
+#include "sim/dynamics/remesh.h"
+
+namespace eddy {
+namespace {
+
+Vortons randomBall(std::size_t n, std::uint32_t seed, glm::vec3 centre = glm::vec3(0.3f, -0.2f, 0.1f)) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  Vortons v;
+  while (v.size() < n) {
+    const glm::vec3 p(u(rng), u(rng), u(rng));
+    if (glm::dot(p, p) > 1.0f) continue;
+    v.add(centre + p, {u(rng), u(rng), 2.0f + u(rng)}, 0.05f, 1e-4f * (1.5f + u(rng)), 1.0f + 0.5f * u(rng));
+    v.temperature.back() = 3.0f * u(rng);
+    v.fuel.back() = 0.5f + 0.5f * u(rng);
+  }
+  return v;
+}
+
+// Zeroth, first and second moments of omega V (per component of omega) and of the scalars' contents.
+struct Moments {
+  double m0[6]{}, m1[6][3]{}, m2[6][6]{};  // field f: omega x, y, z, rho, T, fuel; m2 over (a <= b) pairs
+  double scale[6]{};                       // sum |content| for tolerances
+};
+
+Moments moments(const Vortons& v) {
+  Moments m;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double V = v.volume[i];
+    const double c[6] = {v.vorticity[i].x * V,   v.vorticity[i].y * V, v.vorticity[i].z * V,
+                         v.densityExcess[i] * V, v.temperature[i] * V, v.fuel[i] * V};
+    const glm::dvec3 x(v.position[i]);
+    for (int f = 0; f < 6; ++f) {
+      m.m0[f] += c[f];
+      m.scale[f] += std::abs(c[f]);
+      int p = 0;
+      for (int a = 0; a < 3; ++a) {
+        m.m1[f][a] += c[f] * x[a];
+        for (int b = a; b < 3; ++b) m.m2[f][p++] += c[f] * x[a] * x[b];
+      }
+    }
+  }
+  return m;
+}
+
+void expectConserved(const Moments& a, const Moments& b, double rel) {
+  for (int f = 0; f < 6; ++f) {
+    const double s = a.scale[f];  // positions are O(1) m, so moments share the content's scale
+    EXPECT_NEAR(b.m0[f], a.m0[f], rel * s) << "field " << f;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(b.m1[f][k], a.m1[f][k], rel * s) << "field " << f << " axis " << k;
+    for (int k = 0; k < 6; ++k)
+      EXPECT_NEAR(b.m2[f][k], a.m2[f][k], rel * s) << "field " << f << " pair " << k;
+  }
+}
+
+TEST(Remesh, ConservesStrengthAndFirstAndSecondMoments) {
+  const Vortons in = randomBall(4000, 1);
+  Remesher r;
+  Vortons out;
+  const RemeshStats st =
+      r.remesh(in, {.spacing = 0.07f, .origin = glm::vec3(0.01f), .dropThreshold = 0.0f}, out);
+  EXPECT_EQ(st.input, in.size());
+  EXPECT_GT(st.kept, in.size() / 2);
+  const Moments a = moments(in), b = moments(out);
+  double worst = 0.0;
+  for (int f = 0; f < 6; ++f) {
+    worst = std::max(worst, std::abs(b.m0[f] - a.m0[f]) / a.scale[f]);
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(b.m1[f][k] - a.m1[f][k]) / a.scale[f]);
+    for (int k = 0; k < 6; ++k) worst = std::max(worst, std::abs(b.m2[f][k] - a.m2[f][k]) / a.scale[f]);
+  }
+  std::printf("remesh %zu -> %zu (%zu nodes): worst moment error / sum|content| = %.3g\n", st.input, st.kept,
+              st.nodes, worst);
+  expectConserved(a, b, 2e-7);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    ASSERT_EQ(out.radius[i], 0.07f);
+    ASSERT_FLOAT_EQ(out.volume[i], 0.07f * 0.07f * 0.07f);
+  }
+}
+
+TEST(Remesh, ThresholdDropsOnlyWhatItReports) {
+  const Vortons in = randomBall(3000, 2);
+  Remesher r;
+  Vortons out;
+  const RemeshStats st =
+      r.remesh(in, {.spacing = 0.06f, .origin = glm::vec3(0.0f), .dropThreshold = 0.05f}, out);
+  EXPECT_LT(st.kept, st.nodes);
+  const Moments a = moments(in), b = moments(out);
+  std::printf(
+      "threshold 0.05: kept %zu of %zu nodes, dropped strength (%.3g %.3g %.3g) of (%.3g %.3g %.3g)\n",
+      st.kept, st.nodes, st.droppedStrength.x, st.droppedStrength.y, st.droppedStrength.z, a.m0[0], a.m0[1],
+      a.m0[2]);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(b.m0[c] + st.droppedStrength[c], a.m0[c], 2e-7 * a.scale[c]);
+  EXPECT_NEAR(b.m0[3] + st.droppedDensity, a.m0[3], 2e-7 * a.scale[3]);
+}
+
+TEST(Remesh, ParticlesOnTheLatticeAreUnchanged) {
+  // M4' interpolates: W(0) = 1 and W(+-1) = W(+-2) = 0, so lattice particles map to themselves.
+  Vortons in;
+  const float h = 0.125f;  // exact in binary, so positions are exactly on nodes
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 3; ++i)
+        in.add(glm::vec3(float(i), float(j), float(k)) * h,
+               {float(i + 1), float(j - 2), float(k) * 0.5f + 0.1f}, h, h * h * h, float(i + j + k) + 1.0f);
+  Remesher r;
+  Vortons out;
+  r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 1e-6f}, out);
+  ASSERT_EQ(out.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {  // both in (z, y, x) lattice order
+    EXPECT_EQ(out.position[i], in.position[i]);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(out.vorticity[i][a], in.vorticity[i][a], 1e-6f);
+    EXPECT_NEAR(out.densityExcess[i], in.densityExcess[i], 1e-6f);
+  }
+}
+
+bool sameVortons(const Vortons& a, const Vortons& b) {
+  auto eq = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  return eq(a.position, b.position) && eq(a.vorticity, b.vorticity) && eq(a.radius, b.radius) &&
+         eq(a.volume, b.volume) && eq(a.densityExcess, b.densityExcess) && eq(a.temperature, b.temperature) &&
+         eq(a.fuel, b.fuel);
+}
+
+TEST(Remesh, DeterministicAcrossThreadsAndLayouts) {
+  const Vortons in = randomBall(20000, 3);
+  const RemeshSettings s{.spacing = 0.05f, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f};
+  Vortons out[3];
+  for (int t = 1; t <= 2; ++t) {
+    parallel::setThreadCount(t);
+    Remesher r;
+    r.remesh(in, s, out[t - 1]);
+  }
+  parallel::setThreadCount(0);
+  Remesher sparse;
+  sparse.setMaxDenseCells(1);  // the hashed cell list and the sorted node list
+  sparse.remesh(in, s, out[2]);
+  EXPECT_GT(out[0].size(), 0u);
+  EXPECT_TRUE(sameVortons(out[0], out[1]));
+  EXPECT_TRUE(sameVortons(out[0], out[2]));
+}
+
+TEST(Remesh, FarApartCloudsAndEmptyInput) {
+  Vortons in = randomBall(500, 4);
+  const Vortons far = randomBall(500, 5, glm::vec3(2e4f, 0.0f, -1e4f));
+  for (std::size_t i = 0; i < far.size(); ++i) {
+    in.add(far.position[i], far.vorticity[i], far.radius[i], far.volume[i], far.densityExcess[i]);
+    in.temperature.back() = far.temperature[i];
+    in.fuel.back() = far.fuel[i];
+  }
+  Remesher r;
+  Vortons out;
+  const RemeshStats st =
+      r.remesh(in, {.spacing = 0.1f, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f}, out);
+  EXPECT_LT(st.nodes, 64 * in.size());
+  const Moments a = moments(in), b = moments(out);
+  for (int f = 0; f < 6; ++f) EXPECT_NEAR(b.m0[f], a.m0[f], 2e-7 * a.scale[f]);
+  Vortons empty, none;
+  EXPECT_EQ(r.remesh(empty, {.spacing = 0.1f}, none).kept, 0u);
+  EXPECT_TRUE(none.empty());
+}
+
+}  // namespace
+}  // namespace eddy
