@@ -26,6 +26,8 @@ struct FrameView {
   std::span<const glm::vec3> vortonPositions;
   std::span<const float> vortonVorticity;       // |omega| per vorton
   std::span<const glm::vec3> tracerPositions;
+  // Velocity on a lattice (for the velocity-arrow debug overlay); null when the solver keeps none.
+  const UniformGrid<glm::vec3>* velocity = nullptr;
   std::int64_t step = 0;
   double time = 0.0;
 };

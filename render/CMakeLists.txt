@@ -16,7 +16,7 @@ target_compile_options(eddy_glad PRIVATE -w)
 
 # Each GLSL file listed here (from assets/shaders) becomes a header holding its source as a C++ raw string,
 # so the binaries do not need the asset folder at run time.
-set(EDDY_SHADER_NAMES fullscreen.vert raymarch.frag)
+set(EDDY_SHADER_NAMES fullscreen.vert raymarch.frag colormap.glsl overlay.vert overlay.frag slice.vert slice.frag)
 set(EDDY_SHADER_HEADERS)
 foreach(shader IN LISTS EDDY_SHADER_NAMES)
   string(REPLACE "." "_" stem "${shader}")
@@ -35,9 +35,17 @@ endforeach()
 add_library(eddy_render STATIC
   gl_loader.cpp
   osmesa_context.cpp
+  gl_program.cpp
   raymarcher.cpp
+  overlays.cpp
+  orbit_camera.cpp
   offscreen_renderer.cpp
   ${EDDY_SHADER_HEADERS}
 )
 target_include_directories(eddy_render PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_link_libraries(eddy_render PUBLIC eddy_engine PRIVATE eddy_glad PkgConfig::OSMESA)
+
+# eddy_render_window: the GLFW window context, a separate library so headless tools never link GLFW.
+find_package(glfw3 3.3 REQUIRED CONFIG)
+add_library(eddy_render_window STATIC glfw_context.cpp)
+target_link_libraries(eddy_render_window PUBLIC eddy_render glfw PRIVATE eddy_glad)

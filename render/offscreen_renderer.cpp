@@ -45,7 +45,7 @@ Image OffscreenRenderer::render(const FrameView& frame, const Camera& camera,
   const int w = context_->width(), h = context_->height();
 
   auto start = Clock::now();
-  raymarcher_->uploadSdf(frame);
+  raymarcher_->upload(frame, settings);
   timings_.uploadMs = msSince(start);
 
   start = Clock::now();
@@ -62,6 +62,14 @@ Image OffscreenRenderer::render(const FrameView& frame, const Camera& camera,
     std::memcpy(image.pixel(0, y), pixels + std::size_t(h - 1 - y) * row, row);
   timings_.readbackMs = msSince(start);
   return image;
+}
+
+const OverlayInfo& OffscreenRenderer::overlayInfo() const {
+  return raymarcher_->overlayInfo();
+}
+
+float OffscreenRenderer::measuredLipschitz() const {
+  return raymarcher_->measuredLipschitz();
 }
 
 std::string OffscreenRenderer::glVersion() const {

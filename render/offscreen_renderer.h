@@ -1,6 +1,6 @@
 // OffscreenRenderer: headless frames of a FrameView as Images, through OSMesa (llvmpipe) and the Raymarcher.
 // Owns its GL context; use one instance from one thread. Creation pays ~150 ms of shader JIT per pass variant
-// (other views compile on first use); a 640x360 frame of a 128^3 SDF then costs ~26-30 ms of CPU, about 13-15
+// (other views compile on first use); a 640x360 frame of a 128^3 SDF then costs ~30-40 ms of CPU, about 15-20
 // ms of wall time with LP_NUM_THREADS=2 on an idle 2-core machine (docs/benchmarks-render.md).
 #pragma once
 
@@ -10,6 +10,7 @@
 #include "engine/frame_view.h"
 #include "engine/image.h"
 #include "render/gl_unavailable_error.h"
+#include "render/overlays.h"
 #include "render/render_settings.h"
 
 namespace eddy {
@@ -39,6 +40,9 @@ class OffscreenRenderer {
 
   std::string glVersion() const;  // e.g. "4.5 (Core Profile) Mesa 22.3.6"
   const RenderTimings& lastTimings() const { return timings_; }
+  // Colour-map ranges of the last render's overlays, and the Lipschitz bound its SDF upload measured.
+  const OverlayInfo& overlayInfo() const;
+  float measuredLipschitz() const;
 
  private:
   OffscreenRenderer() = default;

@@ -12,6 +12,9 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "engine/parallel.h"
+#include "render/camera_math.h"
+#include "render/gl_program.h"
 #include "render/shaders/fullscreen_vert.h"
 #include "render/shaders/raymarch_frag.h"
 
@@ -23,6 +26,7 @@ struct Raymarcher::Program {
   GLuint id = 0;
   GLint resolution, eye, forward, right, up, pixelAngle;
   GLint sdf, hasSurface, gridMin, gridMax, texScale, texOffset, texel, spacing, hitEpsilon;
+  GLint stepScale, maxStep, grad, gradScale, gradOffset, gradInvSize;
   GLint liquidColor, sigma, ior, diffuse, shininess;
   GLint groundHeight, checkerSize, groundA, groundB, sunDir, sunColor, skyZenith, skyHorizon;
   GLint exposure, maxSteps, maxInsideSteps, shadowSteps;
@@ -33,58 +37,8 @@ struct Raymarcher::Program {
 
 namespace {
 
-GLuint compile(GLenum stage, const char* source, const char* name) {
-  const GLuint shader = glCreateShader(stage);
-  glShaderSource(shader, 1, &source, nullptr);
-  glCompileShader(shader);
-  GLint ok = GL_FALSE;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (ok != GL_TRUE) {
-    GLint length = 0;
-    glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
-    std::string log(std::size_t(std::max(length, 1)), '\0');
-    glGetShaderInfoLog(shader, length, nullptr, log.data());
-    glDeleteShader(shader);
-    throw std::runtime_error(std::string("raymarcher: shader ") + name + " failed to compile:\n" + log);
-  }
-  return shader;
-}
-
-GLuint link(GLuint vertex, GLuint fragment) {
-  const GLuint program = glCreateProgram();
-  glAttachShader(program, vertex);
-  glAttachShader(program, fragment);
-  glLinkProgram(program);
-  glDetachShader(program, vertex);
-  glDetachShader(program, fragment);
-  glDeleteShader(vertex);
-  glDeleteShader(fragment);
-  GLint ok = GL_FALSE;
-  glGetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (ok != GL_TRUE) {
-    GLint length = 0;
-    glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-    std::string log(std::size_t(std::max(length, 1)), '\0');
-    glGetProgramInfoLog(program, length, nullptr, log.data());
-    glDeleteProgram(program);
-    throw std::runtime_error("raymarcher: shader program failed to link:\n" + log);
-  }
-  return program;
-}
-
 void setVec3(GLint location, const glm::vec3& v) {
   glUniform3f(location, v.x, v.y, v.z);
-}
-
-// An orthonormal camera frame even for a degenerate up vector or eye == target.
-void cameraBasis(const Camera& camera, glm::vec3& forward, glm::vec3& right, glm::vec3& up) {
-  const glm::vec3 toTarget = camera.target - camera.eye;
-  forward = glm::dot(toTarget, toTarget) > 1e-20f ? glm::normalize(toTarget) : glm::vec3(0.0f, 0.0f, -1.0f);
-  glm::vec3 r = glm::cross(forward, camera.up);
-  if (glm::dot(r, r) < 1e-12f)
-    r = glm::cross(forward, std::abs(forward.y) < 0.9f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0));
-  right = glm::normalize(r);
-  up = glm::cross(right, forward);
 }
 
 }  // namespace
@@ -94,21 +48,19 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   // The switches only change the shaded view; debug views share one variant each.
   const bool shaded = view == 0, refraction = shaded && settings.refraction,
              shadow = shaded && settings.groundShadow;
+  const int normals = (view == 0 || view == 2) && settings.normalFilter == NormalFilter::Tricubic ? 1 : 0;
   std::unique_ptr<Program>& slot =
-      programs_[std::size_t(view * 12 + pass * 4 + (refraction ? 2 : 0) + (shadow ? 1 : 0))];
+      programs_[std::size_t(((view * 3 + pass) * 4 + (refraction ? 2 : 0) + (shadow ? 1 : 0)) * 2 + normals)];
   if (slot) return *slot;
 
   // Defines go right after the #version line, which must stay first.
-  const std::string source = shaders::k_raymarch_frag;
-  const std::size_t afterVersion = source.find('\n') + 1;
-  const std::string fragment = source.substr(0, afterVersion) + "#define EDDY_VIEW " + std::to_string(view) +
-                               "\n#define EDDY_REFRACTION " + (refraction ? "1" : "0") +
-                               "\n#define EDDY_GROUND_SHADOW " + (shadow ? "1" : "0") +
-                               "\n#define EDDY_PASS " + std::to_string(pass) + "\n" +
-                               source.substr(afterVersion);
+  const std::string fragment = afterVersionLine(
+      shaders::k_raymarch_frag, "#define EDDY_VIEW " + std::to_string(view) + "\n#define EDDY_REFRACTION " +
+                                    (refraction ? "1" : "0") + "\n#define EDDY_GROUND_SHADOW " +
+                                    (shadow ? "1" : "0") + "\n#define EDDY_PASS " + std::to_string(pass) +
+                                    "\n#define EDDY_NORMALS " + std::to_string(normals) + "\n");
   auto p = std::make_unique<Program>();
-  p->id = link(compile(GL_VERTEX_SHADER, shaders::k_fullscreen_vert, "fullscreen.vert"),
-               compile(GL_FRAGMENT_SHADER, fragment.c_str(), "raymarch.frag"));
+  p->id = buildProgram(shaders::k_fullscreen_vert, fragment, "raymarch");
   auto at = [&](const char* name) { return glGetUniformLocation(p->id, name); };
   p->resolution = at("uResolution"), p->eye = at("uEye"), p->forward = at("uForward"),
   p->right = at("uRight");
@@ -123,6 +75,8 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   p->skyZenith = at("uSkyZenith"), p->skyHorizon = at("uSkyHorizon"), p->exposure = at("uExposure");
   p->maxSteps = at("uMaxSteps"), p->maxInsideSteps = at("uMaxInsideSteps"),
   p->shadowSteps = at("uShadowSteps");
+  p->stepScale = at("uStepScale"), p->maxStep = at("uMaxStep"), p->grad = at("uGrad");
+  p->gradScale = at("uGradScale"), p->gradOffset = at("uGradOffset"), p->gradInvSize = at("uGradInvSize");
   slot = std::move(p);
   return *slot;
 }
@@ -134,23 +88,32 @@ Raymarcher::Raymarcher() {
   // Core profile draws need a bound vertex array even when the vertex shader reads no attributes.
   glGenVertexArrays(1, &vertexArray_);
   glGenTextures(1, &texture_);
-  glBindTexture(GL_TEXTURE_3D, texture_);
+  glGenTextures(1, &gradTexture_);
   // Linear filtering is the same trilinear basis as UniformGrid::sample; clamping keeps the box faces exact.
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_BASE_LEVEL, 0);
-  glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
-  // A 1-texel placeholder so the sampler is always complete, even before the first surface arrives.
-  const float far = 1.0f;
-  glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, 1, 1, 1, 0, GL_RED, GL_FLOAT, &far);
+  // 1-texel placeholders so the samplers are always complete, even before the first surface arrives.
+  const float far[4] = {1.0f, 0.0f, 0.0f, 0.0f};
+  for (const GLuint t : {texture_, gradTexture_}) {
+    glBindTexture(GL_TEXTURE_3D, t);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_BASE_LEVEL, 0);
+    glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
+  }
+  glBindTexture(GL_TEXTURE_3D, texture_);
+  glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, 1, 1, 1, 0, GL_RED, GL_FLOAT, far);
   textureShape_ = GridShape{1, 1, 1};
+  glBindTexture(GL_TEXTURE_3D, gradTexture_);
+  glTexImage3D(GL_TEXTURE_3D, 0, GL_RGBA32F, 1, 1, 1, 0, GL_RGBA, GL_FLOAT, far);
+  overlays_ = std::make_unique<Overlays>();
 }
 
 Raymarcher::~Raymarcher() {
+  overlays_.reset();
   if (texture_) glDeleteTextures(1, &texture_);
+  if (gradTexture_) glDeleteTextures(1, &gradTexture_);
   if (vertexArray_) glDeleteVertexArrays(1, &vertexArray_);
   for (auto& p : programs_) p.reset();
 }
@@ -181,6 +144,56 @@ bool activeBox(const UniformGrid<float>& grid, float threshold, glm::ivec3& lo, 
   return true;
 }
 
+// An upper bound on |grad f| of the trilinear field f over the cells of [lo, hi] that rays from outside
+// cross. In a cell each partial derivative is affine along every coordinate line, so |grad f| is convex along
+// them and peaks at a corner, where it is the norm of the one-sided differences along the cell's three edges
+// meeting there. Over the 8 cells around a lattice point the axes choose their side independently, so the
+// largest such norm at the point is sqrt(sum over axes of the larger squared forward/backward difference):
+// exact, not a guess, and one pass of differences. Points deeper than 2 cells inside are skipped (their cells
+// cannot reach the surface, and the medial axis there has |grad| up to sqrt(3)). Values above clampValue
+// count as it: the shader never steps further than the clamp, so placeholder far values must not inflate the
+// bound. Never below 1 (a true SDF's bound). beyondClamp: some value in the box exceeds clampValue.
+float lipschitzBound(const UniformGrid<float>& grid, glm::ivec3 lo, glm::ivec3 hi, float clampValue,
+                     bool& beyondClamp) {
+  const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
+  const float deep = -2.0f * grid.spacing();
+  const std::ptrdiff_t sy = nx, sz = std::ptrdiff_t(nx) * ny;
+  // One z slice per task (llvmpipe's threads are idle during the upload); the max is order-independent.
+  std::vector<float> sliceMax(std::size_t(std::max(hi.z - lo.z + 1, 0)), 0.0f);
+  std::vector<char> sliceBeyond(sliceMax.size(), 0);
+  parallel::forEach(0, sliceMax.size(), [&](std::size_t slice) {
+    const int k = lo.z + int(slice);
+    float maxSq = 0.0f;
+    bool beyond = false;
+    for (int j = lo.y; j <= hi.y; ++j) {
+      const float* row = &grid[grid.index(0, j, k)];
+      // Missing neighbours on the grid's faces repeat the point (a zero difference), as GL's clamp does.
+      const std::ptrdiff_t ym = j > 0 ? -sy : 0, yp = j + 1 < ny ? sy : 0;
+      const std::ptrdiff_t zm = k > 0 ? -sz : 0, zp = k + 1 < nz ? sz : 0;
+      for (int i = lo.x; i <= hi.x; ++i) {
+        const float* p = row + i;
+        auto v = [&](std::ptrdiff_t o) { return std::min(p[o], clampValue); };
+        beyond |= *p > clampValue;
+        const float f = v(0);
+        if (f < deep) continue;
+        const float xm = i > 0 ? v(-1) - f : 0.0f, xp = i + 1 < nx ? v(1) - f : 0.0f;
+        const float dym = v(ym) - f, dyp = v(yp) - f, dzm = v(zm) - f, dzp = v(zp) - f;
+        const float sq =
+            std::max(xm * xm, xp * xp) + std::max(dym * dym, dyp * dyp) + std::max(dzm * dzm, dzp * dzp);
+        maxSq = std::max(maxSq, sq);
+      }
+    }
+    sliceMax[slice] = maxSq;
+    sliceBeyond[slice] = beyond;
+  });
+  float maxSq = 0.0f;
+  for (std::size_t slice = 0; slice < sliceMax.size(); ++slice) {
+    maxSq = std::max(maxSq, sliceMax[slice]);
+    beyondClamp |= sliceBeyond[slice] != 0;
+  }
+  return std::max(1.0f, std::sqrt(maxSq) / grid.spacing());
+}
+
 }  // namespace
 
 void Raymarcher::uploadSdf(const FrameView& frame) {
@@ -205,13 +218,72 @@ void Raymarcher::uploadSdf(const FrameView& frame) {
     glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, s.nx, s.ny, s.nz, 0, GL_RED, GL_FLOAT, grid->data());
     textureShape_ = s;
   }
+  bool beyondClamp = false;
+  measuredLipschitz_ = lipschitzBound(
+      *grid, lo, hi, frame.sdfMaxDistance > 0.0f ? frame.sdfMaxDistance : 3.4e38f, beyondClamp);
+  // The sampled field of clamped values is what is traced, and its measured bound makes every step safe.
+  // Values beyond the clamp (placeholders a solver left outside its band) are cut to it; in their cells the
+  // traced field may then fall faster than the bound says, so steps stop sqrt(3) cells short of the clamp.
+  // Without such values no cap is needed (a cap of the band alone cost ~15% of frame time in more steps).
+  maxStep_ = beyondClamp
+                 ? std::max(frame.sdfMaxDistance - 1.75f * geometry_.spacing, 0.5f * geometry_.spacing)
+                 : 3.4e38f;
+  uploadGradients(*grid, lo, hi);
+}
+
+void Raymarcher::upload(const FrameView& frame, const RenderSettings& settings) {
+  uploadSdf(frame);
+  overlays_->upload(frame, settings);
+}
+
+void Raymarcher::uploadGradients(const UniformGrid<float>& grid, glm::ivec3 lo, glm::ivec3 hi) {
+  // The B-spline reads lattice points up to 2 away from a sample point's cell, which lies inside [lo, hi].
+  const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
+  lo = glm::max(lo - 2, glm::ivec3(0));
+  hi = glm::min(hi + 2, glm::ivec3(nx - 1, ny - 1, nz - 1));
+  const glm::ivec3 n = hi - lo + 1;
+  gradients_.resize(std::size_t(n.x) * std::size_t(n.y) * std::size_t(n.z));
+  // Central differences (one-sided on the grid's faces, like UniformGrid::gradientAt) without the 1/(2h):
+  // only the direction is used.
+  const std::ptrdiff_t sy = nx, sz = std::ptrdiff_t(nx) * ny;
+  parallel::forEach(0, std::size_t(n.z), [&](std::size_t slice) {
+    const int k = lo.z + int(slice);
+    glm::vec4* out = gradients_.data() + slice * std::size_t(n.x) * std::size_t(n.y);
+    for (int j = lo.y; j <= hi.y; ++j) {
+      const float* row = &grid[grid.index(0, j, k)];
+      const std::ptrdiff_t ym = j > 0 ? -sy : 0, yp = j + 1 < ny ? sy : 0;
+      const std::ptrdiff_t zm = k > 0 ? -sz : 0, zp = k + 1 < nz ? sz : 0;
+      const float wy = (ym && yp) ? 1.0f : 2.0f, wz = (zm && zp) ? 1.0f : 2.0f;
+      for (int i = lo.x; i <= hi.x; ++i) {
+        const float* p = row + i;
+        const float gx = i == 0 ? 2.0f * (p[1] - p[0]) : i + 1 == nx ? 2.0f * (p[0] - p[-1]) : p[1] - p[-1];
+        *out++ = glm::vec4(gx, wy * (p[yp] - p[ym]), wz * (p[zp] - p[zm]), 0.0f);
+      }
+    }
+  });
+  glBindTexture(GL_TEXTURE_3D, gradTexture_);
+  if (n == gradSize_) {
+    glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, n.x, n.y, n.z, GL_RGBA, GL_FLOAT, gradients_.data());
+  } else {
+    glTexImage3D(GL_TEXTURE_3D, 0, GL_RGBA32F, n.x, n.y, n.z, 0, GL_RGBA, GL_FLOAT, gradients_.data());
+    gradSize_ = n;
+  }
+  gradLo_ = lo;
+  glBindTexture(GL_TEXTURE_3D, texture_);
 }
 
 void Raymarcher::draw(const Camera& camera, const RenderSettings& settings, int width, int height) {
+  drawScene(camera, settings, width, height);
+  overlays_->draw(camera, settings, width, height);
+}
+
+void Raymarcher::drawScene(const Camera& camera, const RenderSettings& settings, int width, int height) {
   glViewport(0, 0, width, height);
   glDisable(GL_DEPTH_TEST);
   glDisable(GL_BLEND);
   glBindVertexArray(vertexArray_);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_3D, gradTexture_);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_3D, texture_);
   if (settings.view != RenderView::Shaded) {
@@ -235,7 +307,7 @@ bool Raymarcher::screenRectangle(const Camera& camera, int width, int height, in
                                  int& y1) const {
   glm::vec3 forward, right, up;
   cameraBasis(camera, forward, right, up);
-  const float tanHalf = std::tan(0.5f * std::clamp(camera.fovYDegrees, 1.0f, 179.0f) * 3.14159265f / 180.0f);
+  const float tanHalf = tanHalfFov(camera);
   const float aspect = float(width) / float(std::max(height, 1));
   float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
   for (int corner = 0; corner < 8; ++corner) {
@@ -262,11 +334,11 @@ void Raymarcher::drawPass(const Program& u, const Camera& camera, const RenderSe
                           int height) {
   glUseProgram(u.id);
   glUniform1i(u.sdf, 0);
+  glUniform1i(u.grad, 1);
 
   glm::vec3 forward, right, up;
   cameraBasis(camera, forward, right, up);
-  const float fov = std::clamp(camera.fovYDegrees, 1.0f, 179.0f) * 3.14159265f / 180.0f;
-  const float tanHalf = std::tan(0.5f * fov);
+  const float tanHalf = tanHalfFov(camera);
   const float aspect = float(width) / float(std::max(height, 1));
   glUniform2f(u.resolution, float(width), float(height));
   setVec3(u.eye, camera.eye);
@@ -289,6 +361,12 @@ void Raymarcher::drawPass(const Program& u, const Camera& camera, const RenderSe
     setVec3(u.texel, 1.0f / n);
     glUniform1f(u.spacing, h);
     glUniform1f(u.hitEpsilon, std::clamp(settings.hitEpsilon, 1e-4f, 1.0f) * h);
+    glUniform1f(u.stepScale, 1.0f / lipschitz(settings));
+    glUniform1f(u.maxStep, maxStep_);
+    // gradTexel = lattice - gradLo + 0.5 with lattice = (world - origin) / h.
+    setVec3(u.gradScale, glm::vec3(1.0f / h));
+    setVec3(u.gradOffset, 0.5f - geometry_.origin / h - glm::vec3(gradLo_));
+    setVec3(u.gradInvSize, 1.0f / glm::vec3(gradSize_));
   }
 
   const glm::vec3 liquid = glm::clamp(settings.liquidColor, glm::vec3(1e-3f), glm::vec3(1.0f));

@@ -4,11 +4,17 @@
 // loaded by loadGlFunctions); destroy it while that context is still current.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <memory>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "engine/frame_view.h"
 #include "engine/uniform_grid.h"
+#include "render/overlays.h"
 #include "render/render_settings.h"
 
 namespace eddy {
@@ -25,13 +31,26 @@ class Raymarcher {
   // Copies frame.sdf into the 3D texture (reallocated only when the grid shape changes) and finds the box
   // around the surface that rays are traced in. A null or empty SDF, hasSurface == false, or no value below
   // two cells leaves only sky and ground to draw. Cost: one scan and one copy of the grid (~1 ms for 128^3).
+  // Also fills a texture of the lattice gradients around the surface (normals) and measures the field's
+  // Lipschitz bound there (the step scale). Overlay data is left as it was.
   void uploadSdf(const FrameView& frame);
+  // uploadSdf plus what the enabled overlays of `settings` need (points, slice field, arrows, bounds). Call
+  // again when the overlay toggles change, or the new overlays have no data yet.
+  void upload(const FrameView& frame, const RenderSettings& settings);
 
-  // Draws one frame into viewport (0, 0, width, height) of the bound framebuffer; aspect is width/height.
+  // Draws one frame into viewport (0, 0, width, height) of the bound framebuffer; aspect is width/height:
+  // the raymarched scene, then the overlays that settings enables and upload() supplied.
   // Does not wait for the GPU; read back (or swap) to finish.
   void draw(const Camera& camera, const RenderSettings& settings, int width, int height);
 
   bool hasSurface() const { return hasSurface_; }
+  // The Lipschitz bound the last upload measured (>= 1), and the one a frame with `settings` steps by.
+  float measuredLipschitz() const { return measuredLipschitz_; }
+  float lipschitz(const RenderSettings& s) const {
+    return s.lipschitz > 0.0f ? std::max(s.lipschitz, 1e-3f) : measuredLipschitz_;
+  }
+  // Colour-map ranges of the last draw's overlays (for labels: the colour bar has no text).
+  const OverlayInfo& overlayInfo() const { return overlays_->info(); }
 
  private:
   struct Program;  // one compiled shader variant and its uniform locations
@@ -42,11 +61,17 @@ class Raymarcher {
   // Pixel rectangle [x0, x1) x [y0, y1) (GL's bottom-up rows) that holds the traced box's image; false when
   // it is off screen. The whole frame when the box reaches behind the eye.
   bool screenRectangle(const Camera& camera, int width, int height, int& x0, int& y0, int& x1, int& y1) const;
+  void drawScene(const Camera& camera, const RenderSettings& settings, int width, int height);
+  void uploadGradients(const UniformGrid<float>& grid, glm::ivec3 lo, glm::ivec3 hi);
   void drawPass(const Program& program, const Camera& camera, const RenderSettings& settings, int width,
                 int height);
 
-  std::array<std::unique_ptr<Program>, 48> programs_;
-  unsigned vertexArray_ = 0, texture_ = 0;
+  std::array<std::unique_ptr<Program>, 96> programs_;
+  unsigned vertexArray_ = 0, texture_ = 0, gradTexture_ = 0;
+  std::unique_ptr<Overlays> overlays_;
+  std::vector<glm::vec4> gradients_;    // staging for the gradient texture (RGBA32F: llvmpipe's fast path)
+  glm::ivec3 gradLo_{0}, gradSize_{1};  // lattice box the gradient texture covers
+  float measuredLipschitz_ = 1.0f, maxStep_ = 1e30f;
   GridShape textureShape_;
   GridGeometry geometry_;
   glm::vec3 activeMin_{0.0f}, activeMax_{0.0f};  // world box around the surface: where rays are traced

@@ -14,6 +14,19 @@ enum class RenderView {
   Steps,    // heat map of primary-ray march steps (blue = few, red = maxSteps); shows where tracing is costly
 };
 
+// How the surface normal is sampled from the SDF grid (both read lattice central-difference gradients).
+enum class NormalFilter {
+  Trilinear,  // trilinear blend of lattice gradients (1 fetch): continuous normals, kinks at cell faces
+  Tricubic,   // cubic B-spline of lattice gradients (8 fetches): smooth normals, no visible cell facets
+};
+
+// Field drawn on the slice overlay.
+enum class SliceField {
+  Off,
+  Density,  // FrameView::density, sequential colour map (viridis-like) over [sliceMin, sliceMax]
+  Sdf,      // FrameView::sdf, diverging colour map (blue inside, white at 0, red outside), symmetric range
+};
+
 struct RenderSettings {
   int width = 640, height = 360;  // output size in pixels, each in [1, 16384]
   RenderView view = RenderView::Shaded;
@@ -45,6 +58,30 @@ struct RenderSettings {
   int maxInsideSteps = 48;   // step cap of the refracted march inside the liquid, [1, 4096]
   int shadowSteps = 24;      // step cap of the ground shadow march, [1, 4096]
   float hitEpsilon = 0.01f;  // hit when the sampled distance is below this many grid cells, (0, 1]
+  NormalFilter normalFilter = NormalFilter::Tricubic;
+  // Upper bound on |grad sdf| of the sampled field; each step is distance / lipschitz. 0: measured from the
+  // grid at upload (exact for the trilinear field over the traced box, never below 1). >= 0.
+  float lipschitz = 0.0f;
+
+  // Debug overlays, each independent of the view and of the others; drawn over the picture in extra GL passes
+  // (no depth test: they show through the liquid). Colour maps: render/colormap.h.
+  bool showVortons = false;      // FrameView::vortonPositions as round points coloured by |omega|
+  float vortonPointSize = 5.0f;  // pixels, [1, 64]
+  float vortonOmegaMax = 0.0f;   // |omega| at the top of the map (1/s), >= 0; 0: the frame's maximum
+  bool showTracers = false;      // FrameView::tracerPositions as points
+  float tracerPointSize = 2.0f;  // pixels, [1, 64]
+  glm::vec3 tracerColor{1.0f, 0.85f, 0.2f};
+  SliceField slice = SliceField::Off;  // an axis-aligned slice through the field's grid, opaque
+  int sliceAxis = 2;                   // normal of the slice plane: 0 x, 1 y, 2 z
+  float slicePosition = 0.5f;          // where along sliceAxis, as a fraction of the grid's extent, [0, 1]
+  float sliceMin = 0.0f,
+        sliceMax = 0.0f;        // colour-map range; both 0: automatic (see Raymarcher::overlayInfo)
+  bool showColorBar = true;     // the slice's colour map as a bar at the right edge (range: overlayInfo)
+  bool showVelocity = false;    // FrameView::velocity as arrows on the slice plane (even when slice is Off)
+  int velocityStride = 4;       // lattice points between arrows, [1, 64]
+  float velocityScale = 0.05f;  // arrow length per unit of speed (world units per m/s), > 0
+  bool showBounds = false;      // the SDF grid's box (else the density grid's) as lines
+  glm::vec3 boundsColor{1.0f, 1.0f, 1.0f};
 };
 
 }  // namespace eddy

@@ -522,6 +522,8 @@ FrameView World::frameView() const {
   f.vortonPositions = vortons_.position;
   f.vortonVorticity = omegaMagnitude_;
   f.tracerPositions = tracers_.position;
+  // The tracers' velocity grid (when tracers use one) doubles as the velocity-arrow overlay's field.
+  f.velocity = velocityGrid_.empty() ? nullptr : &velocityGrid_;
   f.step = stats_.step;
   f.time = stats_.time;
   return f;

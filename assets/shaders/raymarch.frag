@@ -6,7 +6,8 @@
 // llvmpipe runs every branch of a shader under lane masks (only loops stop early once all lanes are done), so
 // code behind a uniform `if` still costs. Switches that remove work are therefore compile-time variants, which
 // the host defines after the #version line: EDDY_VIEW (RenderView: 0 shaded, 1 mask, 2 normals, 3 steps),
-// EDDY_REFRACTION and EDDY_GROUND_SHADOW (0/1), EDDY_PASS (below). And each expensive piece has one call site.
+// EDDY_REFRACTION and EDDY_GROUND_SHADOW (0/1), EDDY_PASS (below), EDDY_NORMALS (NormalFilter: 0 trilinear,
+// 1 tricubic B-spline). And each expensive piece has one call site.
 #ifndef EDDY_VIEW
 #define EDDY_VIEW 0
 #endif
@@ -15,6 +16,9 @@
 #endif
 #ifndef EDDY_GROUND_SHADOW
 #define EDDY_GROUND_SHADOW 1
+#endif
+#ifndef EDDY_NORMALS
+#define EDDY_NORMALS 1
 #endif
 #ifndef EDDY_PASS
 #define EDDY_PASS 0  // 0: every pixel; 1: background only (liquid pixels discarded); 2: liquid only
@@ -40,6 +44,15 @@ uniform vec3 uTexOffset;
 uniform vec3 uTexel;         // one texel in texture coordinates (1/n per axis)
 uniform float uSpacing;      // grid cell size (world)
 uniform float uHitEpsilon;   // hit threshold (world)
+uniform float uStepScale;    // 1 / (Lipschitz bound of the sampled field): a step never passes the surface
+uniform float uMaxStep;      // largest single step (world): far values are clamped to it
+
+// Lattice gradients of the SDF (central differences, RGB) over a sub-box around the surface, one texel per
+// lattice point: gradTexel = world * uGradScale + uGradOffset (in texels, texel centres at +0.5).
+uniform sampler3D uGrad;
+uniform vec3 uGradScale;
+uniform vec3 uGradOffset;
+uniform vec3 uGradInvSize;  // 1 / texel count per axis
 
 // Liquid.
 uniform vec3 uLiquidColor;
@@ -69,25 +82,39 @@ const float kBentSpread = 12.0;  // footprint growth of reflected/refracted rays
 
 float sdf(vec3 p) { return texture(uSdf, p * uTexScale + uTexOffset).r; }
 
-// Central differences one texel apart in texture space; cells are cubic, so this is the world gradient's direction.
-vec3 sdfNormal(vec3 p, vec3 fallback) {
-  vec3 tc = p * uTexScale + uTexOffset;
-  vec3 g = vec3(texture(uSdf, tc + vec3(uTexel.x, 0.0, 0.0)).r - texture(uSdf, tc - vec3(uTexel.x, 0.0, 0.0)).r,
-                texture(uSdf, tc + vec3(0.0, uTexel.y, 0.0)).r - texture(uSdf, tc - vec3(0.0, uTexel.y, 0.0)).r,
-                texture(uSdf, tc + vec3(0.0, 0.0, uTexel.z)).r - texture(uSdf, tc - vec3(0.0, 0.0, uTexel.z)).r);
+// Trilinear interpolation of the lattice central-difference gradients: one RGB fetch, continuous normals, and the
+// same field the 6-tap central difference of the trilinear SDF gives, at a sixth of the fetches.
+vec3 gradLinear(vec3 p) { return texture(uGrad, (p * uGradScale + uGradOffset) * uGradInvSize).rgb; }
+
+// Tricubic B-spline of the lattice gradients with 8 trilinear fetches (Sigg & Hadwiger, GPU Gems 2 ch. 20): the
+// normal's derivative is continuous too, so highlights and refraction do not show the cell faces.
+vec3 gradTricubic(vec3 p) {
+  vec3 x = p * uGradScale + uGradOffset - 0.5;  // texel-centre coordinates
+  vec3 i = floor(x), f = x - i, f2 = f * f, f3 = f2 * f, g = 1.0 - f;
+  vec3 w0 = g * g * g, w1 = 4.0 - 6.0 * f2 + 3.0 * f3, w3 = f3;  // times 6; w2 = 6 - the others
+  vec3 g0 = w0 + w1, g1 = 6.0 - g0;
+  vec3 h0 = (i - 0.5 + w1 / g0) * uGradInvSize, h1 = (i + 1.5 + w3 / g1) * uGradInvSize;
+  g0 /= 6.0;
+  g1 = 1.0 - g0;
+  vec3 a = mix(texture(uGrad, vec3(h1.x, h0.y, h0.z)).rgb, texture(uGrad, h0).rgb, g0.x);
+  vec3 b = mix(texture(uGrad, vec3(h1.x, h1.y, h0.z)).rgb, texture(uGrad, vec3(h0.x, h1.y, h0.z)).rgb, g0.x);
+  vec3 c = mix(texture(uGrad, vec3(h1.x, h0.y, h1.z)).rgb, texture(uGrad, vec3(h0.x, h0.y, h1.z)).rgb, g0.x);
+  vec3 d = mix(texture(uGrad, h1).rgb, texture(uGrad, vec3(h0.x, h1.y, h1.z)).rgb, g0.x);
+  return mix(mix(c, d, g1.y), mix(a, b, g1.y), g0.z);
+}
+
+vec3 safeNormalize(vec3 g, vec3 fallback) {
   float len = length(g);
   return len > 1e-12 ? g / len : fallback;  // a flat spot (no gradient) must not produce NaN
 }
 
-// Four taps on a tetrahedron instead of six: cheaper, for the exit point where the normal is seen only through
-// refraction.
-vec3 sdfNormalTetra(vec3 p, vec3 fallback) {
-  vec3 tc = p * uTexScale + uTexOffset;
-  const vec2 k = vec2(1.0, -1.0);
-  vec3 g = k.xyy * texture(uSdf, tc + k.xyy * uTexel).r + k.yyx * texture(uSdf, tc + k.yyx * uTexel).r +
-           k.yxy * texture(uSdf, tc + k.yxy * uTexel).r + k.xxx * texture(uSdf, tc + k.xxx * uTexel).r;
-  float len = length(g);
-  return len > 1e-12 ? g / len : fallback;
+// The visible normal, filtered as EDDY_NORMALS says.
+vec3 sdfNormal(vec3 p, vec3 fallback) {
+#if EDDY_NORMALS == 1
+  return safeNormalize(gradTricubic(p), fallback);
+#else
+  return safeNormalize(gradLinear(p), fallback);
+#endif
 }
 
 // Ray parameter interval [near, far] inside the traced box (slab test), near >= 0; empty when near > far.
@@ -100,8 +127,9 @@ vec2 gridInterval(vec3 ro, vec3 rd) {
   return vec2(max(max(tn.x, tn.y), max(tn.z, 0.0)), min(min(tf.x, tf.y), tf.z));
 }
 
-// Sphere tracing from outside: each step is exactly the sampled distance, which never exceeds the distance to the
-// surface (a clamped SDF only under-reports it), so the ray cannot jump through the liquid.
+// Sphere tracing from outside: each step is the sampled distance over the field's Lipschitz bound (measured on the
+// host over the traced box), so the sampled field cannot reach zero within it: the ray never passes the surface.
+// A clamped SDF only under-reports distance; uMaxStep clamps values no one vouches for (huge or placeholder).
 float traceSurface(vec3 ro, vec3 rd, vec2 range, int maxSteps, out int steps) {
   float t = range.x;
   steps = 0;
@@ -109,7 +137,7 @@ float traceSurface(vec3 ro, vec3 rd, vec2 range, int maxSteps, out int steps) {
     steps = i + 1;
     float d = sdf(ro + rd * t);
     if (d < uHitEpsilon) return t;
-    t += d;
+    t += min(d, uMaxStep) * uStepScale;
     if (t > range.y) return kNoHit;
   }
   return kNoHit;  // out of steps: treat as a miss (grazing rays), never as a false hit
@@ -143,10 +171,10 @@ float softShadow(vec3 p) {
   if (range.x > range.y) return 1.0;
   float res = 1.0, t = range.x;
   for (int i = 0; i < uShadowSteps && t <= range.y; ++i) {
-    float d = sdf(p + uSunDir * t);
+    float d = min(sdf(p + uSunDir * t), uMaxStep);
     if (d < uHitEpsilon) return 0.0;
     res = min(res, 8.0 * d / max(t, 1e-4));
-    t += max(d, 0.5 * uSpacing);  // a shadow may miss a sliver; a minimum step bounds its cost
+    t += max(d * uStepScale, 0.5 * uSpacing);  // a shadow may miss a sliver; a minimum step bounds its cost
   }
   return clamp(res, 0.0, 1.0);
 }
@@ -188,16 +216,21 @@ void refractThrough(vec3 p, vec3 rd, vec3 n, out vec3 exitP, out vec3 exitDir, o
   vec3 dir = refract(rd, n, 1.0 / uIor);
   // The exit point is seen only blurred through refraction: a looser threshold saves the slow final approach.
   float exitEpsilon = max(uHitEpsilon, 0.2 * uSpacing);
-  vec3 q = p - n * (2.0 * exitEpsilon);  // start deeper than the exit threshold, or the march ends at once
+  // Start on the refracted ray itself, deeper than the exit threshold (or the march ends at once); moving off it
+  // (e.g. along -n) would shift the whole transmitted image.
+  vec3 q = p + dir * (2.0 * exitEpsilon / max(-dot(dir, n), 0.25));
   vec2 range = gridInterval(q, dir);
-  float t = 0.0;
+  float t = 0.0, d = 0.0;
   for (int i = 0; i < uMaxInsideSteps; ++i) {
-    float d = -sdf(q + dir * t);  // distance to the surface from inside
+    d = -sdf(q + dir * t);  // distance to the surface from inside
     if (d < exitEpsilon || t > range.y) break;
-    t += d;
+    t += min(d, uMaxStep) * uStepScale;
   }
-  t = min(t, range.y);
-  vec3 nOut = sdfNormalTetra(q + dir * t, dir);
+  // The loose threshold stops up to exitEpsilon short of the surface: the last sampled distance closes the gap
+  // at no extra fetch (a 0.2-cell exit error moved a ball lens's image by ~2 px).
+  t = min(t + max(d, 0.0), range.y);
+  // Seen only through refraction: the one-fetch trilinear gradient is enough here.
+  vec3 nOut = safeNormalize(gradLinear(q + dir * t), dir);
   exitP = q + dir * t + nOut * (2.0 * uHitEpsilon);
   exitDir = refract(dir, -nOut, uIor);
   if (dot(exitDir, exitDir) < 1e-6) exitDir = reflect(dir, -nOut);  // total internal reflection: leave anyway

@@ -71,6 +71,7 @@ void BM_RenderFrame(benchmark::State& state) {
   settings.width = int(state.range(0));
   settings.height = int(state.range(1));
   settings.refraction = state.range(2) != 0;
+  settings.normalFilter = state.range(3) != 0 ? NormalFilter::Tricubic : NormalFilter::Trilinear;
   const FrameView frame = blobFrame();
   const Camera camera;  // the default camera: eye (0, 0.6, 3) looking at the origin
   OffscreenRenderer& r = renderer();
@@ -93,11 +94,13 @@ void BM_RenderFrame(benchmark::State& state) {
       benchmark::Counter(double(settings.width) * settings.height * n / 1e6, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RenderFrame)
-    ->ArgNames({"w", "h", "refraction"})
-    ->Args({640, 360, 1})
-    ->Args({1280, 720, 1})
-    ->Args({640, 360, 0})
-    ->Args({1280, 720, 0})
+    ->ArgNames({"w", "h", "refraction", "tricubic"})
+    ->Args({640, 360, 1, 1})
+    ->Args({1280, 720, 1, 1})
+    ->Args({640, 360, 1, 0})
+    ->Args({1280, 720, 1, 0})
+    ->Args({640, 360, 0, 1})
+    ->Args({1280, 720, 0, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
