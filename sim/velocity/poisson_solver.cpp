@@ -1,6 +1,7 @@
 #include "sim/velocity/poisson_solver.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -15,13 +16,25 @@
 namespace eddy {
 namespace {
 
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 constexpr int kLanes = 16;  // transforms run on 16 independent lines at once: the inner loops vectorize
 
 // One pass of a self-sorting (Stockham) mixed-radix DIT FFT on `w` interleaved lanes, split re/im:
 // element e of lane b lives at [e * w + b]. With L = product of the radices already applied, r = n / (L p):
 //   out[s L p + j + L v] = sum_u omega_p^(u v) * (omega_{L p}^(j u) * in[(s + r u) L + j]).
-void stage(const float* __restrict ir, const float* __restrict ii, float* __restrict orr, float* __restrict oi, int n,
-           int L, int p, const float* twr, const float* twi, int w) {
+// Runtime dispatch as in direct_solver.cpp: an AVX2/FMA clone where the CPU has it, SSE2 otherwise.
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define EDDY_FFT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define EDDY_FFT_CLONES
+#endif
+
+EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict ii, float* __restrict orr,
+                           float* __restrict oi, int n, int L, int p, const float* twr, const float* twi,
+                           int w) {
   const int r = n / (L * p);
   for (int s = 0; s < r; ++s) {
     for (int j = 0; j < L; ++j) {
@@ -61,31 +74,56 @@ void stage(const float* __restrict ir, const float* __restrict ii, float* __rest
           orr[out0 + 3 * dOut + b] = b1r - b3i;  // b1 + i b3
           oi[out0 + 3 * dOut + b] = b1i + b3r;
         }
-      } else {  // odd radix (3, 5): a plain small DFT, rare enough not to need a hand-written butterfly
-        float cr[5], ci[5];
-        for (int k = 0; k < p; ++k) {
-          cr[k] = float(std::cos(2.0 * std::numbers::pi * k / p));
-          ci[k] = float(-std::sin(2.0 * std::numbers::pi * k / p));
-        }
+      } else if (p == 3) {
+        const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1];
+        constexpr float c = -0.5f, sn = -0.86602540378443864676f;  // exp(-2 pi i / 3)
         for (int b = 0; b < w; ++b) {
-          float tR[5], tI[5];
-          tR[0] = ir[in0 + b];
-          tI[0] = ii[in0 + b];
-          for (int u = 1; u < p; ++u) {
-            const float xr = ir[in0 + u * dIn + b], xi = ii[in0 + u * dIn + b];
-            tR[u] = xr * tr[u - 1] - xi * ti[u - 1];
-            tI[u] = xr * ti[u - 1] + xi * tr[u - 1];
-          }
-          for (int v = 0; v < p; ++v) {
-            float sr = 0.0f, si = 0.0f;
-            for (int u = 0; u < p; ++u) {
-              const int k = (u * v) % p;
-              sr += tR[u] * cr[k] - tI[u] * ci[k];
-              si += tR[u] * ci[k] + tI[u] * cr[k];
-            }
-            orr[out0 + v * dOut + b] = sr;
-            oi[out0 + v * dOut + b] = si;
-          }
+          const float t0r = ir[in0 + b], t0i = ii[in0 + b];
+          const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
+          const float x2r = ir[in0 + 2 * dIn + b], x2i = ii[in0 + 2 * dIn + b];
+          const float t1r = x1r * w1r - x1i * w1i, t1i = x1r * w1i + x1i * w1r;
+          const float t2r = x2r * w2r - x2i * w2i, t2i = x2r * w2i + x2i * w2r;
+          const float sr = t1r + t2r, si = t1i + t2i, dr = t1r - t2r, di = t1i - t2i;
+          const float mr = t0r + c * sr, mi = t0i + c * si;
+          orr[out0 + b] = t0r + sr;
+          oi[out0 + b] = t0i + si;
+          orr[out0 + dOut + b] = mr - sn * di;  // m + i sn d
+          oi[out0 + dOut + b] = mi + sn * dr;
+          orr[out0 + 2 * dOut + b] = mr + sn * di;
+          oi[out0 + 2 * dOut + b] = mi - sn * dr;
+        }
+      } else {  // p == 5
+        const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1], w3r = tr[2], w3i = ti[2], w4r = tr[3],
+                    w4i = ti[3];
+        constexpr float c1 = 0.30901699437494742f,
+                        c2 = -0.80901699437494742f;                            // cos(2 pi / 5), cos(4 pi / 5)
+        constexpr float s1 = 0.95105651629515357f, s2 = 0.58778525229247313f;  // sin(2 pi / 5), sin(4 pi / 5)
+        for (int b = 0; b < w; ++b) {
+          const float t0r = ir[in0 + b], t0i = ii[in0 + b];
+          const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
+          const float x2r = ir[in0 + 2 * dIn + b], x2i = ii[in0 + 2 * dIn + b];
+          const float x3r = ir[in0 + 3 * dIn + b], x3i = ii[in0 + 3 * dIn + b];
+          const float x4r = ir[in0 + 4 * dIn + b], x4i = ii[in0 + 4 * dIn + b];
+          const float t1r = x1r * w1r - x1i * w1i, t1i = x1r * w1i + x1i * w1r;
+          const float t2r = x2r * w2r - x2i * w2i, t2i = x2r * w2i + x2i * w2r;
+          const float t3r = x3r * w3r - x3i * w3i, t3i = x3r * w3i + x3i * w3r;
+          const float t4r = x4r * w4r - x4i * w4i, t4i = x4r * w4i + x4i * w4r;
+          const float a1r = t1r + t4r, a1i = t1i + t4i, b1r = t1r - t4r, b1i = t1i - t4i;
+          const float a2r = t2r + t3r, a2i = t2i + t3i, b2r = t2r - t3r, b2i = t2i - t3i;
+          const float m1r = t0r + c1 * a1r + c2 * a2r, m1i = t0i + c1 * a1i + c2 * a2i;
+          const float m2r = t0r + c2 * a1r + c1 * a2r, m2i = t0i + c2 * a1i + c1 * a2i;
+          const float n1r = s1 * b1r + s2 * b2r, n1i = s1 * b1i + s2 * b2i;
+          const float n2r = s2 * b1r - s1 * b2r, n2i = s2 * b1i - s1 * b2i;
+          orr[out0 + b] = t0r + a1r + a2r;
+          oi[out0 + b] = t0i + a1i + a2i;
+          orr[out0 + dOut + b] = m1r + n1i;  // m1 - i n1
+          oi[out0 + dOut + b] = m1i - n1r;
+          orr[out0 + 2 * dOut + b] = m2r + n2i;  // m2 - i n2
+          oi[out0 + 2 * dOut + b] = m2i - n2r;
+          orr[out0 + 3 * dOut + b] = m2r - n2i;  // m2 + i n2
+          oi[out0 + 3 * dOut + b] = m2i + n2r;
+          orr[out0 + 4 * dOut + b] = m1r - n1i;  // m1 + i n1
+          oi[out0 + 4 * dOut + b] = m1i + n1r;
         }
       }
     }
@@ -174,10 +212,12 @@ struct M6 {
     return 1.0f + x * x * (-5.0f / 4 + x * (-35.0f / 12 + x * (21.0f / 4 + x * (-25.0f / 12))));
   }
   static float b(float x) {
-    return -4.0f + x * (75.0f / 4 + x * (-245.0f / 8 + x * (545.0f / 24 + x * (-63.0f / 8 + x * (25.0f / 24)))));
+    return -4.0f +
+           x * (75.0f / 4 + x * (-245.0f / 8 + x * (545.0f / 24 + x * (-63.0f / 8 + x * (25.0f / 24)))));
   }
   static float c(float x) {
-    return 18.0f + x * (-153.0f / 4 + x * (255.0f / 8 + x * (-313.0f / 24 + x * (21.0f / 8 + x * (-5.0f / 24)))));
+    return 18.0f +
+           x * (-153.0f / 4 + x * (255.0f / 8 + x * (-313.0f / 24 + x * (21.0f / 8 + x * (-5.0f / 24)))));
   }
   static float da(float x) { return x * (-5.0f / 2 + x * (-35.0f / 4 + x * (21.0f + x * (-125.0f / 12)))); }
   static float db(float x) {
@@ -281,9 +321,9 @@ struct PoissonFft {
         const std::size_t dst = sx * (iy + std::size_t(My) * iz);
         for (int k = 0; k <= nx; ++k) {
           const std::size_t a = std::size_t(k % nx) * w + b, m = std::size_t((nx - k) % nx) * w + b;
-          const float Ar = zr[a], Ai = zi[a], Br = zr[m], Bi = -zi[m];     // A = Z_k, B = conj Z_(n-k)
-          const float Er = 0.5f * (Ar + Br), Ei = 0.5f * (Ai + Bi);         // transform of the even samples
-          const float Or = 0.5f * (Ai - Bi), Oi = -0.5f * (Ar - Br);        // of the odd ones: -i (A - B) / 2
+          const float Ar = zr[a], Ai = zi[a], Br = zr[m], Bi = -zi[m];  // A = Z_k, B = conj Z_(n-k)
+          const float Er = 0.5f * (Ar + Br), Ei = 0.5f * (Ai + Bi);     // transform of the even samples
+          const float Or = 0.5f * (Ai - Bi), Oi = -0.5f * (Ar - Br);    // of the odd ones: -i (A - B) / 2
           const float cr = postR[std::size_t(k)], ci = postI[std::size_t(k)];
           re[dst + k] = Er + cr * Or - ci * Oi;
           im[dst + k] = Ei + cr * Oi + ci * Or;
@@ -291,7 +331,9 @@ struct PoissonFft {
       }
     });
     const std::size_t chunks = (sx + kLanes - 1) / kLanes;
-    auto width = [&](std::size_t t) { return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes)); };
+    auto width = [&](std::size_t t) {
+      return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes));
+    };
     // y: planes iz < planes only (the others are zero); rows >= `rows` are zero and not read.
     parallel::forEach(0, std::size_t(planes) * chunks, [&](std::size_t t) {
       axis(y, re, im, sx * My * (t / chunks) + (t % chunks) * kLanes, sx, width(t), rows, My, false);
@@ -307,7 +349,9 @@ struct PoissonFft {
     const int nx = n[0], ny = n[1], nz = n[2], My = 2 * ny, Mz = 2 * nz;
     const std::size_t sx = std::size_t(nx) + 1;
     const std::size_t chunks = (sx + kLanes - 1) / kLanes;
-    auto width = [&](std::size_t t) { return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes)); };
+    auto width = [&](std::size_t t) {
+      return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes));
+    };
     parallel::forEach(0, std::size_t(My) * chunks, [&](std::size_t t) {
       axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), Mz, nz, true);
     });
@@ -328,7 +372,7 @@ struct PoissonFft {
           const float Dr = 0.5f * (a - c), Di = 0.5f * (bb + d);  // (X_k - conj X_(n-k)) / 2
           const float cs = postR[std::size_t(k)], sn = -postI[std::size_t(k)];
           const float Or = Dr * cs - Di * sn, Oi = Dr * sn + Di * cs;  // times exp(+i pi k / n)
-          ar[std::size_t(k) * w + b] = Er - Oi;                         // Z = E + i O
+          ar[std::size_t(k) * w + b] = Er - Oi;                        // Z = E + i O
           ai[std::size_t(k) * w + b] = Ei + Or;
         }
       }
@@ -381,9 +425,9 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   kernelH_ = h;
   kernelDelta_ = delta;
 
-  // Kernel spectra: K_b(d) = dG/dx_b = -d_b h / (4 pi (|d h|^2 + delta^2)^(3/2)) at lattice offset d, laid out
-  // periodically on the doubled grid. Offset -n (index n) is never needed between points of the n-point grid;
-  // zeroing it keeps K exactly odd, so its spectrum is purely imaginary and only that part is stored.
+  // Kernel spectra: K_b(d) = dG/dx_b = -d_b h / (4 pi (|d h|^2 + delta^2)^(3/2)) at lattice offset d, laid
+  // out periodically on the doubled grid. Offset -n (index n) is never needed between points of the n-point
+  // grid; zeroing it keeps K exactly odd, so its spectrum is purely imaginary and only that part is stored.
   const double scale = 1.0 / (double(nx) * (2 * ny) * (2 * nz));  // the inverse passes are unnormalized
   const double d2 = double(delta) * delta, hh = h;
   for (int b = 0; b < 3; ++b) {
@@ -395,7 +439,8 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
         const double q = rx * rx + ry * ry + rz * rz + d2;
         const double comp = b == 0 ? rx : b == 1 ? ry : rz;
         const bool edge = ix == nx || iy == ny || iz == nz;
-        out[ix] = edge || !(q > 0.0) ? 0.0f : float(-comp / (4.0 * std::numbers::pi * q * std::sqrt(q)) * scale);
+        out[ix] =
+            edge || !(q > 0.0) ? 0.0f : float(-comp / (4.0 * std::numbers::pi * q * std::sqrt(q)) * scale);
       }
     });
     std::copy(im_[0].begin(), im_[0].end(), kernel_[b].begin());
@@ -419,8 +464,21 @@ void PoissonSolver::splat(const Vortons& s) {
   for (std::size_t j = 0; j < n; ++j) order_[bucketStart_[std::size_t(bucket_[j])]++] = std::uint32_t(j);
   for (int k = nz; k > 0; --k) bucketStart_[std::size_t(k)] = bucketStart_[std::size_t(k) - 1];
   bucketStart_[0] = 0;
+  // Lattice coordinates and strengths packed in bucket order, so the plane loops below stream through memory
+  // instead of gathering random vortons (they visit each one S times).
+  packedQ_.resize(n);
+  packedS_.resize(n);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t o) {
+        const std::uint32_t j = order_[o];
+        packedQ_[o] = (s.position[j] - origin_) * invH;
+        packedS_[o] = s.vorticity[j] * s.volume[j];
+      },
+      4096);
 
-  // Plane k gathers the vortons whose stencil reaches it, in a fixed order: no races, thread-independent sums.
+  // Plane k gathers the vortons whose stencil reaches it, in a fixed order: no races, thread-independent
+  // sums.
   parallel::forEach(0, std::size_t(nz), [&](std::size_t kk) {
     const int k = int(kk);
     const std::size_t plane = std::size_t(nx) * ny;
@@ -432,14 +490,13 @@ void PoissonSolver::splat(const Vortons& s) {
     std::fill(gz, gz + plane, 0.0f);
     for (int c = std::max(lo, k - S / 2); c <= std::min(nz - 1 - S / 2, k + lo); ++c) {
       for (std::uint32_t o = bucketStart_[std::size_t(c)]; o < bucketStart_[std::size_t(c) + 1]; ++o) {
-        const std::uint32_t j = order_[o];
-        const glm::vec3 q = (s.position[j] - origin_) * invH;
+        const glm::vec3 q = packedQ_[o];
         const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny);
         float wx[S], wy[S], wz[S];
         Kern::weights(q.x - float(bx), wx);
         Kern::weights(q.y - float(by), wy);
         Kern::weights(q.z - float(c), wz);
-        const glm::vec3 str = s.vorticity[j] * (s.volume[j] * wz[k - c + lo]);
+        const glm::vec3 str = packedS_[o] * wz[k - c + lo];
         for (int b = 0; b < S; ++b) {
           const std::size_t row = std::size_t(nx) * std::size_t(by - lo + b) + std::size_t(bx - lo);
           const glm::vec3 sb = str * wy[b];
@@ -555,14 +612,18 @@ struct Extent {
   bool finite = true;
 };
 Extent merge(const Extent& a, const Extent& b) {
-  return {glm::min(a.lo, b.lo), glm::max(a.hi, b.hi), a.weight + b.weight, a.weightedRadius + b.weightedRadius,
-          a.radius + b.radius, a.finite && b.finite};
+  return {glm::min(a.lo, b.lo), glm::max(a.hi, b.hi),
+          a.weight + b.weight,  a.weightedRadius + b.weightedRadius,
+          a.radius + b.radius,  a.finite && b.finite};
 }
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 }  // namespace
 
-void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
-                                    std::span<glm::mat3> gradient) {
+void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at,
+                                    std::span<glm::vec3> velocity, std::span<glm::mat3> gradient) {
+  timings_ = {};
   if (src.empty()) {
     std::fill(velocity.begin(), velocity.end(), glm::vec3(0.0f));
     std::fill(gradient.begin(), gradient.end(), glm::mat3(0.0f));
@@ -602,40 +663,53 @@ void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec
       merge);
   if (!t.finite) throw NonFiniteError("poisson velocity: a vorton or target position is not finite");
   const double delta = s.weight > 0.0 ? s.weightedRadius / s.weight : s.radius / double(src.size());
-  const double h = options_.gridSpacing > 0.0f ? double(options_.gridSpacing) : kAutoSpacing * delta;
+  const bool automatic = !(options_.gridSpacing > 0.0f);
+  double h = automatic ? kAutoSpacing * delta : double(options_.gridSpacing);
   if (!(h > 0.0))
-    throw InputError(describe("", "velocity.grid_spacing",
-                              "the vortons have zero core radius, so the poisson grid spacing cannot be automatic; "
-                              "set it"));
+    throw InputError(
+        describe("", "velocity.grid_spacing",
+                 "the vortons have zero core radius, so the poisson grid spacing cannot be automatic; "
+                 "set it"));
 
   // Grid over sources and targets plus padding (the stencil reaches points_ / 2 points out).
   const int pad = std::max(options_.gridPadding, points_ / 2 + 1);
   int dims[3];
   double padded = 1.0;
-  for (int a = 0; a < 3; ++a) {
-    const double cells = std::ceil((double(t.hi[a]) - double(t.lo[a])) / h);
-    const double need = cells + 1.0 + 2.0 * pad;
-    dims[a] = need < 1e6 ? niceSize(std::max(int(need), 8)) : 1 << 21;
-    padded *= 2.0 * dims[a];
+  for (;;) {
+    padded = 1.0;
+    for (int a = 0; a < 3; ++a) {
+      const double cells = std::ceil((double(t.hi[a]) - double(t.lo[a])) / h);
+      const double need = cells + 1.0 + 2.0 * pad;
+      dims[a] = need < 1e6 ? niceSize(std::max(int(need), 8)) : 1 << 21;
+      padded *= 2.0 * dims[a];
+    }
+    // An automatic spacing coarsens until the grid fits (less accurate, but it runs); a set one is refused.
+    if (!automatic || padded <= double(maxPadded_)) break;
+    h *= 1.05;
   }
-  if (padded > double(kMaxPaddedPoints))
+  if (padded > double(maxPadded_))
     throw InputError(describe("", "velocity.grid_spacing",
-                              "the poisson grid would need " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
-                                  "x" + std::to_string(dims[2]) + " points (doubled for the open boundary: over 2^26); "
-                                  "increase velocity.grid_spacing (now " + std::to_string(h) + " m)"));
+                              "the poisson grid would need " + std::to_string(dims[0]) + "x" +
+                                  std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                                  " points, doubled for the open boundary: over the cap of " +
+                                  std::to_string(maxPadded_) +
+                                  "; "
+                                  "increase velocity.grid_spacing (now " +
+                                  std::to_string(h) + " m)"));
   for (int a = 0; a < 3; ++a)
     origin_[a] = float(0.5 * (double(t.lo[a]) + double(t.hi[a])) - 0.5 * h * (dims[a] - 1));
+  auto t0 = std::chrono::steady_clock::now();
   prepare(dims[0], dims[1], dims[2], float(h), float(delta));
-
-  if (points_ == 4) {
-    splat<M4>(src);
-    solve();
-    interpolate<M4>(at, velocity, gradient);
-  } else {
-    splat<M6>(src);
-    solve();
-    interpolate<M6>(at, velocity, gradient);
-  }
+  timings_.kernel = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  points_ == 4 ? splat<M4>(src) : splat<M6>(src);
+  timings_.splat = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  solve();
+  timings_.fft = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  points_ == 4 ? interpolate<M4>(at, velocity, gradient) : interpolate<M6>(at, velocity, gradient);
+  timings_.interpolate = msSince(t0);
 }
 
 }  // namespace eddy
