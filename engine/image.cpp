@@ -1,6 +1,7 @@
 #include "engine/image.h"
 
 #include <algorithm>
+#include <mutex>
 
 #include <stb_image.h>
 #include <stb_image_write.h>
@@ -19,6 +20,10 @@ void Image::flipVertically() {
 }
 
 void writePng(const std::string& path, const Image& image) {
+  // zlib level 8 (stb's default) spends ~35 ms on a 640x360 frame for 1% of size; 3 is ~2.6x faster.
+  // stb keeps the level in a global: set it once, before any writer thread reads it.
+  static std::once_flag once;
+  std::call_once(once, [] { stbi_write_png_compression_level = 3; });
   if (image.width <= 0 || image.height <= 0) throw InputError(describe(path, "", "cannot write an empty image"));
   if (!stbi_write_png(path.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4)) {
     throw InputError(describe(path, "", "cannot write PNG (is the folder writable?)"));
