@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/eddy/command_velocity_error.h"
 #include "apps/eddy/commands.h"
 #include "engine/error.h"
 
@@ -17,6 +18,8 @@ commands:
   run SCENE.json     simulate a scene: PNG frames, stats.jsonl and summary.json (eddy run --help)
   render SCENE.json  simulate to one step and render it offscreen to a PNG (eddy render --help)
   sdf                density .npy -> signed distance .npy, timed (eddy sdf --help)
+  velocity-error SCENE.json
+                     a velocity solver's error and time against direct summation on a scene's vortons
 
 Exit codes: 0 success, 2 bad input (the message names the file, field and allowed range), 1 internal error.
 )";
@@ -35,7 +38,8 @@ int main(int argc, char** argv) {
     if (command == "run") return eddy::runRunCommand(args);
     if (command == "render") return eddy::runRenderCommand(args);
     if (command == "sdf") return eddy::runSdfCommand(args);
-    std::fprintf(stderr, "eddy: unknown command '%s' (commands: run, render, sdf; see eddy --help)\n",
+    if (command == "velocity-error") return eddy::runVelocityErrorCommand(args);
+    std::fprintf(stderr, "eddy: unknown command '%s' (commands: run, render, sdf, velocity-error; see eddy --help)\n",
                  command.c_str());
     return 2;
   } catch (const eddy::InputError& e) {

@@ -23,7 +23,8 @@ EDDY_KERNEL_CLONES glm::vec3 velocityGaussian(const SourceView& p, const glm::ve
 EDDY_KERNEL_CLONES glm::vec3 velocityGradientRM(const SourceView& p, const glm::vec3& at, glm::mat3& g) {
   return sumVelocityGradient<CoreKind::RosenheadMoore>(p, at.x, at.y, at.z, g);
 }
-EDDY_KERNEL_CLONES glm::vec3 velocityGradientGaussian(const SourceView& p, const glm::vec3& at, glm::mat3& g) {
+EDDY_KERNEL_CLONES glm::vec3 velocityGradientGaussian(const SourceView& p, const glm::vec3& at,
+                                                      glm::mat3& g) {
   return sumVelocityGradient<CoreKind::Gaussian>(p, at.x, at.y, at.z, g);
 }
 
@@ -39,8 +40,8 @@ glm::vec3 directVelocityGradient(CoreKind core, const SourceView& p, const glm::
 
 }  // namespace kernels
 
-void DirectSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
-                                   std::span<glm::mat3> gradient) {
+void DirectSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at,
+                                   std::span<glm::vec3> velocity, std::span<glm::mat3> gradient) {
   const std::size_t n = src.size();
   const CoreKind core = options_.core;
   packed_.resize(n);

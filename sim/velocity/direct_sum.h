@@ -57,7 +57,8 @@ EDDY_ALWAYS_INLINE glm::vec3 sumVelocity(const SourceView& p, float ax, float ay
 
 // Velocity and gradient (column b = du/dx_b) at (ax, ay, az).
 template <CoreKind Core>
-EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, float ay, float az, glm::mat3& g) {
+EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, float ay, float az,
+                                                 glm::mat3& g) {
   const float* __restrict px = p.x;
   const float* __restrict py = p.y;
   const float* __restrict pz = p.z;
@@ -67,7 +68,8 @@ EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, 
   const float* __restrict pc = p.c;
   const std::size_t n = p.n;
   float ux = 0, uy = 0, uz = 0;
-  float gxx = 0, gxy = 0, gxz = 0, gyx = 0, gyy = 0, gyz = 0, gzx = 0, gzy = 0, gzz = 0;  // g<a><b> = du_a/dx_b
+  float gxx = 0, gxy = 0, gxz = 0, gyx = 0, gyy = 0, gyz = 0, gzx = 0, gzy = 0,
+        gzz = 0;  // g<a><b> = du_a/dx_b
 #pragma omp simd reduction(+ : ux, uy, uz, gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz)
   for (std::size_t j = 0; j < n; ++j) {
     const float rx = ax - px[j], ry = ay - py[j], rz = az - pz[j];

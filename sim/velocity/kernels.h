@@ -35,7 +35,7 @@ struct CoreValue {
   float k, l;  // 1/m^3, 1/m^5
 };
 
-constexpr float kInv4Pi = 0.0795774715459476679f;     // 1 / (4 pi)
+constexpr float kInv4Pi = 0.0795774715459476679f;      // 1 / (4 pi)
 constexpr float kSqrt2OverPi = 0.797884560802865356f;  // sqrt(2 / pi)
 
 // exp(x) for x <= 0 (clamped below at -87, where it underflows to ~1.6e-38), relative error ~2e-7; no calls,
@@ -44,8 +44,8 @@ EDDY_ALWAYS_INLINE float expNonPositive(float x) {
   x = x < -87.0f ? -87.0f : x;
   const float t = x * 1.44269504088896341f;
   const float n = (t + 12582912.0f) - 12582912.0f;  // round to nearest integer: 1.5 * 2^23 trick
-  float r = x - n * 0.693145751953125f;              // Cody-Waite: ln2 split in an exact high part ...
-  r = r - n * 1.428606765330187e-06f;                // ... and the remainder
+  float r = x - n * 0.693145751953125f;             // Cody-Waite: ln2 split in an exact high part ...
+  r = r - n * 1.428606765330187e-06f;               // ... and the remainder
   float p = 1.0f / 5040.0f;
   p = p * r + 1.0f / 720.0f;
   p = p * r + 1.0f / 120.0f;
@@ -78,8 +78,8 @@ EDDY_ALWAYS_INLINE CoreValue gaussianInv(float r2, float invDelta) {
   const float rho2 = r2 * invD2;
   // Both forms are evaluated (SIMD lanes must), each with rho^2 clamped to its own range so that neither
   // overflows nor divides by zero, then one is selected. The selects need -fno-trapping-math (set for the
-  // velocity sources in CMakeLists.txt): without it GCC 12 will not if-convert float compares, and std::fmin /
-  // std::fmax do not vectorize here either.
+  // velocity sources in CMakeLists.txt): without it GCC 12 will not if-convert float compares, and std::fmin
+  // / std::fmax do not vectorize here either.
   const bool inner = rho2 < 1.0f;
   const float rho2s = inner ? rho2 : 1.0f;
   // Near the centre: K = norm sum a_n rho^2n, L = norm / delta^2 sum b_n rho^2n (b_n = 2 (n+1) a_(n+1)),
@@ -102,7 +102,8 @@ EDDY_ALWAYS_INLINE CoreValue gaussianInv(float r2, float invDelta) {
   ls = ls * rho2s - 1.388888889e-02f;
   ls = ls * rho2s + 7.142857143e-02f;
   ls = ls * rho2s - 2.000000000e-01f;
-  // Away from it: g = 1 - erfc(x) - sqrt(2/pi) rho e, x = rho / sqrt2, e = exp(-rho^2/2), erfc from A&S 7.1.26.
+  // Away from it: g = 1 - erfc(x) - sqrt(2/pi) rho e, x = rho / sqrt2, e = exp(-rho^2/2), erfc from
+  // A&S 7.1.26.
   const float rho2f = inner ? 1.0f : rho2;
   const float rho = std::sqrt(rho2f);
   const float invR = invDelta / rho;
@@ -124,7 +125,9 @@ EDDY_ALWAYS_INLINE CoreValue gaussianInv(float r2, float invDelta) {
 
 // Scalar entry points for callers outside the hot loops (delta^2 > 0; the Gaussian with delta = 0 would be
 // the singular law, which no core here provides).
-EDDY_ALWAYS_INLINE CoreValue gaussian(float r2, float delta2) { return gaussianInv(r2, 1.0f / std::sqrt(delta2)); }
+EDDY_ALWAYS_INLINE CoreValue gaussian(float r2, float delta2) {
+  return gaussianInv(r2, 1.0f / std::sqrt(delta2));
+}
 
 // K and L for any core, dispatched at run time (one switch per call: not for per-pair use in hot loops).
 CoreValue evaluateCore(CoreKind core, float r2, float delta2);
@@ -159,7 +162,7 @@ struct SourceBuffers {
     c[i] = core == CoreKind::RosenheadMoore ? d2 : 1.0f / std::sqrt(d2);
   }
   SourceView view(std::size_t begin, std::size_t end) const {
-    return {x.data() + begin, y.data() + begin, z.data() + begin, sx.data() + begin,
+    return {x.data() + begin,  y.data() + begin,  z.data() + begin, sx.data() + begin,
             sy.data() + begin, sz.data() + begin, c.data() + begin, end - begin};
   }
   SourceView view() const { return view(0, size()); }
