@@ -1,0 +1,71 @@
+// Whole-step and per-stage costs of the World on the falling-drop scene (no rendering).
+//   bench_world --benchmark_filter=Step   (args: solver index, vortons spacing in mm, tracers, threads)
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "engine/parallel.h"
+#include "engine/scene.h"
+#include "sim/density_splat.h"
+#include "sim/world.h"
+
+namespace {
+
+const char* kSolvers[] = {"direct", "treecode", "poisson"};
+
+eddy::SceneFile dropScene(double spacing, long tracers) {
+  std::string ops = "[]";
+  if (tracers > 0) {
+    ops = R"([{"type": "emit", "target": "tracers", "shape": "sphere", "center": [0, 0.3, 0], "radius": 0.5, "count": )" +
+          std::to_string(tracers) + "}]";
+  }
+  return eddy::parseScene(R"({"version": 1, "parameters": {"time.dt": 0.01, "fluid.ambient_density": 1000,
+      "grid.spacing": 0.0125, "splat.kernel_scale": 3.0},
+    "emitters": [{"type": "density_ball", "center": [0, 0.55, 0], "radius": 0.25, "density_excess": 300,
+                  "spacing": )" + std::to_string(spacing) + R"(}], "operations": )" + ops + "}",
+                          "bench-drop.json");
+}
+
+// One full step: velocity stages, vorticity, advection, tracers, splat, SDF, diagnostics.
+void BM_Step(benchmark::State& state) {
+  eddy::parallel::setThreadCount(int(state.range(3)));
+  eddy::World w;
+  const std::string solver = kSolvers[state.range(0)];
+  w.load(dropScene(double(state.range(1)) * 1e-3, state.range(2)), 1,
+         std::vector<std::string>{"velocity.solver=" + solver});
+  for (int n = 0; n < 3; ++n) w.step();  // let baroclinic vorticity appear before timing
+  for (auto _ : state) w.step();
+  state.counters["vortons"] = double(w.vortons().size());
+  state.counters["tracers"] = double(w.tracers().size());
+  for (const auto& s : w.profiler().summary()) state.counters[s.name + "_ms"] = s.meanMs;
+  state.SetLabel(solver);
+  eddy::parallel::setThreadCount(0);
+}
+BENCHMARK(BM_Step)
+    ->ArgNames({"solver", "spacing_mm", "tracers", "threads"})
+    ->Args({0, 25, 0, 1})
+    ->Args({0, 25, 0, 2})
+    ->Args({1, 25, 0, 2})
+    ->Args({1, 14, 200000, 2})
+    ->Args({2, 14, 200000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_Splat(benchmark::State& state) {
+  eddy::parallel::setThreadCount(int(state.range(1)));
+  eddy::World w;
+  w.load(dropScene(double(state.range(0)) * 1e-3, 0));
+  eddy::UniformGrid<float> grid(w.density().geometry());
+  eddy::DensitySplatter splatter;
+  for (auto _ : state) {
+    splatter.splat(w.vortons(), 3.0f, grid);
+    benchmark::DoNotOptimize(grid.data());
+  }
+  state.counters["vortons"] = double(w.vortons().size());
+  state.counters["points"] = double(grid.size());
+  eddy::parallel::setThreadCount(0);
+}
+BENCHMARK(BM_Splat)->ArgNames({"spacing_mm", "threads"})->Args({25, 1})->Args({25, 2})->Args({14, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
