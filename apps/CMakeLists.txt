@@ -4,8 +4,14 @@ add_library(eddy_cli STATIC
   eddy/command_run.cpp
   eddy/command_render.cpp
   eddy/command_sdf.cpp
+  eddy/command_velocity_error.cpp
 )
 target_link_libraries(eddy_cli PUBLIC eddy_sim eddy_render)
 
 add_executable(eddy eddy/main.cpp)
 target_link_libraries(eddy PRIVATE eddy_cli)
+
+option(EDDY_BUILD_DEMO "Build eddy-demo, the interactive GLFW + Dear ImGui viewer" ON)
+if(EDDY_BUILD_DEMO)
+  add_subdirectory(eddy-demo)
+endif()

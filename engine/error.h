@@ -1,5 +1,5 @@
-// Errors that cross module boundaries. InputError is the user's fault (bad file, field or value: exit code 2);
-// anything else that escapes is an internal error (exit code 1).
+// Errors that cross module boundaries. InputError is the user's fault (bad file, field or value: exit code
+// 2); anything else that escapes is an internal error (exit code 1).
 #pragma once
 
 #include <stdexcept>

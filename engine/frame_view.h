@@ -21,10 +21,10 @@ struct Camera {
 struct FrameView {
   const UniformGrid<float>* sdf = nullptr;      // signed distance to the liquid surface, negative inside
   const UniformGrid<float>* density = nullptr;  // splatted density excess (for debug views)
-  bool hasSurface = false;                      // false: the SDF is a finite placeholder with no zero crossing
-  float sdfMaxDistance = 0.0f;                  // the SDF's clamp: values lie in [-max, max]; 0 = unbounded
+  bool hasSurface = false;      // false: the SDF is a finite placeholder with no zero crossing
+  float sdfMaxDistance = 0.0f;  // the SDF's clamp: values lie in [-max, max]; 0 = unbounded
   std::span<const glm::vec3> vortonPositions;
-  std::span<const float> vortonVorticity;       // |omega| per vorton
+  std::span<const float> vortonVorticity;  // |omega| per vorton
   std::span<const glm::vec3> tracerPositions;
   // Velocity on a lattice (for the velocity-arrow debug overlay); null when the solver keeps none.
   const UniformGrid<glm::vec3>* velocity = nullptr;

@@ -24,7 +24,8 @@ void writePng(const std::string& path, const Image& image) {
   // stb keeps the level in a global: set it once, before any writer thread reads it.
   static std::once_flag once;
   std::call_once(once, [] { stbi_write_png_compression_level = 3; });
-  if (image.width <= 0 || image.height <= 0) throw InputError(describe(path, "", "cannot write an empty image"));
+  if (image.width <= 0 || image.height <= 0)
+    throw InputError(describe(path, "", "cannot write an empty image"));
   if (!stbi_write_png(path.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4)) {
     throw InputError(describe(path, "", "cannot write PNG (is the folder writable?)"));
   }

@@ -14,7 +14,8 @@ namespace {
 std::string headerField(const std::string& header, const std::string& key, const std::string& path) {
   const std::regex re("'" + key + "'\\s*:\\s*('[^']*'|True|False|\\([^)]*\\))");
   std::smatch m;
-  if (!std::regex_search(header, m, re)) throw InputError(describe(path, key, "missing from the .npy header"));
+  if (!std::regex_search(header, m, re))
+    throw InputError(describe(path, key, "missing from the .npy header"));
   return m[1].str();
 }
 
@@ -48,7 +49,8 @@ NpyArray readNpy(const std::string& path) {
     throw InputError(describe(path, "descr", "dtype " + descr + " is not supported; use float32 ('<f4')"));
   }
   if (headerField(header, "fortran_order", path) != "False") {
-    throw InputError(describe(path, "fortran_order", "Fortran-ordered arrays are not supported; use C order"));
+    throw InputError(
+        describe(path, "fortran_order", "Fortran-ordered arrays are not supported; use C order"));
   }
   NpyArray arr;
   std::string shape = headerField(header, "shape", path);
@@ -64,7 +66,8 @@ NpyArray readNpy(const std::string& path) {
   }
   arr.data.resize(count);
   if (!in.read(reinterpret_cast<char*>(arr.data.data()), std::streamsize(count * sizeof(float)))) {
-    throw InputError(describe(path, "", "truncated data: expected " + std::to_string(count) + " float32 values"));
+    throw InputError(
+        describe(path, "", "truncated data: expected " + std::to_string(count) + " float32 values"));
   }
   return arr;
 }
@@ -96,12 +99,14 @@ void writeNpy(const std::string& path, const std::vector<std::size_t>& shape, co
 UniformGrid<float> readNpyGrid(const std::string& path, float spacing, glm::vec3 origin) {
   NpyArray arr = readNpy(path);
   if (arr.shape.empty() || arr.shape.size() > 3) {
-    throw InputError(describe(path, "shape", "expected a 1-, 2- or 3-D array (nz, ny, nx), got " +
-                                                 std::to_string(arr.shape.size()) + " dimensions"));
+    throw InputError(describe(path, "shape",
+                              "expected a 1-, 2- or 3-D array (nz, ny, nx), got " +
+                                  std::to_string(arr.shape.size()) + " dimensions"));
   }
   while (arr.shape.size() < 3) arr.shape.insert(arr.shape.begin(), 1);
   for (std::size_t d : arr.shape) {
-    if (d == 0 || d > (1u << 20)) throw InputError(describe(path, "shape", "each dimension must be in [1, 2^20]"));
+    if (d == 0 || d > (1u << 20))
+      throw InputError(describe(path, "shape", "each dimension must be in [1, 2^20]"));
   }
   GridGeometry g;
   g.shape = {int(arr.shape[2]), int(arr.shape[1]), int(arr.shape[0])};

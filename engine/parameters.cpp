@@ -27,11 +27,16 @@ std::string rangeText(const ParameterSpec& s) {
 
 std::string toString(ParameterType type) {
   switch (type) {
-    case ParameterType::Real: return "real";
-    case ParameterType::Integer: return "integer";
-    case ParameterType::Bool: return "bool";
-    case ParameterType::Choice: return "choice";
-    case ParameterType::Vec3: return "vec3";
+    case ParameterType::Real:
+      return "real";
+    case ParameterType::Integer:
+      return "integer";
+    case ParameterType::Bool:
+      return "bool";
+    case ParameterType::Choice:
+      return "choice";
+    case ParameterType::Vec3:
+      return "vec3";
   }
   return "?";
 }
@@ -89,8 +94,8 @@ void ParameterSet::declareBool(const std::string& name, bool def, const std::str
   declare(std::move(s));
 }
 
-void ParameterSet::declareChoice(const std::string& name, const std::string& def, std::vector<std::string> choices,
-                                 const std::string& description) {
+void ParameterSet::declareChoice(const std::string& name, const std::string& def,
+                                 std::vector<std::string> choices, const std::string& description) {
   ParameterSpec s;
   s.name = name;
   s.type = ParameterType::Choice;
@@ -135,7 +140,9 @@ std::size_t ParameterSet::find(const std::string& name, ParameterType type) cons
   return it->second;
 }
 
-double ParameterSet::real(const std::string& name) const { return values_[find(name, ParameterType::Real)].real; }
+double ParameterSet::real(const std::string& name) const {
+  return values_[find(name, ParameterType::Real)].real;
+}
 std::int64_t ParameterSet::integer(const std::string& name) const {
   return std::int64_t(values_[find(name, ParameterType::Integer)].real);
 }
@@ -148,8 +155,9 @@ const std::string& ParameterSet::choice(const std::string& name) const {
 glm::vec3 ParameterSet::vec3(const std::string& name) const {
   return values_[find(name, ParameterType::Vec3)].vec;
 }
-bool ParameterSet::isSet(const std::string& name) const { return values_[index_.at(name)].userSet; }
-
+bool ParameterSet::isSet(const std::string& name) const {
+  return values_[index_.at(name)].userSet;
+}
 
 void ParameterSet::setNumber(const std::string& name, double v, const std::string& source) {
   auto it = index_.find(name);
@@ -189,7 +197,8 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
     case ParameterType::Real:
     case ParameterType::Integer:
       if (!value.is_number()) {
-        throw InputError(describe(source, name, "expected a number in " + rangeText(s) + ", got " + value.dump()));
+        throw InputError(
+            describe(source, name, "expected a number in " + rangeText(s) + ", got " + value.dump()));
       }
       setNumber(name, value.get<double>(), source);
       return;
@@ -226,8 +235,9 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
       for (int i = 0; i < 3; ++i) {
         const double c = value[std::size_t(i)].get<double>();
         if (!std::isfinite(c) || c < s.minimum || c > s.maximum) {
-          throw InputError(describe(source, name, "component " + std::to_string(i) + " = " + formatNumber(c) +
-                                                      " is out of range; allowed " + rangeText(s)));
+          throw InputError(describe(source, name,
+                                    "component " + std::to_string(i) + " = " + formatNumber(c) +
+                                        " is out of range; allowed " + rangeText(s)));
         }
         v[i] = float(c);
       }
@@ -250,7 +260,8 @@ void ParameterSet::assign(const std::string& assignment, const std::string& sour
   set(key, value, source);
 }
 
-void ParameterSet::setAll(const nlohmann::json& object, const std::string& source, const std::string& fieldPrefix) {
+void ParameterSet::setAll(const nlohmann::json& object, const std::string& source,
+                          const std::string& fieldPrefix) {
   if (!object.is_object()) {
     throw InputError(describe(source, fieldPrefix, "expected an object of parameter names to values"));
   }
@@ -284,11 +295,21 @@ nlohmann::json ParameterSet::toJson() const {
     const auto& s = specs_[n];
     const auto& v = values_[n];
     switch (s.type) {
-      case ParameterType::Real: j[s.name] = v.real; break;
-      case ParameterType::Integer: j[s.name] = std::int64_t(v.real); break;
-      case ParameterType::Bool: j[s.name] = v.real != 0.0; break;
-      case ParameterType::Choice: j[s.name] = v.text; break;
-      case ParameterType::Vec3: j[s.name] = {v.vec.x, v.vec.y, v.vec.z}; break;
+      case ParameterType::Real:
+        j[s.name] = v.real;
+        break;
+      case ParameterType::Integer:
+        j[s.name] = std::int64_t(v.real);
+        break;
+      case ParameterType::Bool:
+        j[s.name] = v.real != 0.0;
+        break;
+      case ParameterType::Choice:
+        j[s.name] = v.text;
+        break;
+      case ParameterType::Vec3:
+        j[s.name] = {v.vec.x, v.vec.y, v.vec.z};
+        break;
     }
   }
   return j;

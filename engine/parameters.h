@@ -17,13 +17,13 @@ namespace eddy {
 enum class ParameterType { Real, Integer, Bool, Choice, Vec3 };
 
 struct ParameterSpec {
-  std::string name;         // "group.key", e.g. "time.dt"
-  std::string group;        // the part before the first dot
+  std::string name;   // "group.key", e.g. "time.dt"
+  std::string group;  // the part before the first dot
   ParameterType type = ParameterType::Real;
-  double minimum = 0.0;     // inclusive range for Real, Integer and each Vec3 component
+  double minimum = 0.0;  // inclusive range for Real, Integer and each Vec3 component
   double maximum = 0.0;
-  std::string unit;         // "s", "m", "kg/m^3", "" for dimensionless
-  std::string description;  // one sentence; the UI shows it as a tooltip
+  std::string unit;                  // "s", "m", "kg/m^3", "" for dimensionless
+  std::string description;           // one sentence; the UI shows it as a tooltip
   std::vector<std::string> choices;  // for Choice
   // Default value (the unused members stay zero/empty).
   double defaultReal = 0.0;

@@ -75,8 +75,8 @@ std::string Profiler::summaryTable() const {
   const auto rows = summary();
   std::string out;
   char line[160];
-  std::snprintf(line, sizeof line, "%-14s %10s %10s %10s %12s %7s\n", "stage", "mean ms", "median ms", "max ms",
-                "total ms", "share");
+  std::snprintf(line, sizeof line, "%-14s %10s %10s %10s %12s %7s\n", "stage", "mean ms", "median ms",
+                "max ms", "total ms", "share");
   out += line;
   double total = 0, totalMean = 0;
   for (const auto& r : rows) {
@@ -88,8 +88,8 @@ std::string Profiler::summaryTable() const {
                   r.medianMs, r.maxMs, r.totalMs, total > 0 ? 100.0 * r.totalMs / total : 0.0);
     out += line;
   }
-  std::snprintf(line, sizeof line, "%-14s %10.3f %10s %10s %12.1f %6.1f%%\n", "total", totalMean, "", "", total,
-                100.0);
+  std::snprintf(line, sizeof line, "%-14s %10.3f %10s %10s %12.1f %6.1f%%\n", "total", totalMean, "", "",
+                total, 100.0);
   out += line;
   return out;
 }

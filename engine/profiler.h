@@ -1,6 +1,6 @@
 // Per-stage wall-clock timing. A frame is a set of named stages; each stage's time within a frame is the sum
-// of its scopes (a stage entered twice, e.g. velocity at both RK2 stages, adds up). Frames are kept so that the
-// summary can report mean, median and max per stage, in first-seen stage order.
+// of its scopes (a stage entered twice, e.g. velocity at both RK2 stages, adds up). Frames are kept so that
+// the summary can report mean, median and max per stage, in first-seen stage order.
 #pragma once
 
 #include <chrono>
@@ -17,7 +17,8 @@ class Profiler {
    public:
     Scope(Profiler& p, int stage) : p_(p), stage_(stage), start_(std::chrono::steady_clock::now()) {}
     ~Scope() {
-      p_.add(stage_, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count());
+      p_.add(stage_,
+             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count());
     }
     Scope(const Scope&) = delete;
     Scope& operator=(const Scope&) = delete;

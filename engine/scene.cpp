@@ -36,18 +36,22 @@ const nlohmann::json* FieldReader::get(const std::string& key, bool required) {
   return &*it;
 }
 
-const nlohmann::json* FieldReader::raw(const std::string& key) { return get(key, false); }
+const nlohmann::json* FieldReader::raw(const std::string& key) {
+  return get(key, false);
+}
 
 double FieldReader::number(const std::string& key, double min, double max, std::optional<double> def,
                            const std::string& unit) {
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
   if (!v->is_number()) {
-    throw InputError(describe(file_, field(key), "expected a number in " + range(min, max, unit) + ", got " + v->dump()));
+    throw InputError(
+        describe(file_, field(key), "expected a number in " + range(min, max, unit) + ", got " + v->dump()));
   }
   const double x = v->get<double>();
   if (!std::isfinite(x) || x < min || x > max) {
-    throw InputError(describe(file_, field(key), num(x) + " is out of range; allowed " + range(min, max, unit)));
+    throw InputError(
+        describe(file_, field(key), num(x) + " is out of range; allowed " + range(min, max, unit)));
   }
   return x;
 }
@@ -56,11 +60,13 @@ int FieldReader::integer(const std::string& key, int min, int max, std::optional
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
   if (!v->is_number_integer()) {
-    throw InputError(describe(file_, field(key), "expected an integer in " + range(min, max, "") + ", got " + v->dump()));
+    throw InputError(
+        describe(file_, field(key), "expected an integer in " + range(min, max, "") + ", got " + v->dump()));
   }
   const long long x = v->get<long long>();
   if (x < min || x > max) {
-    throw InputError(describe(file_, field(key), std::to_string(x) + " is out of range; allowed " + range(min, max, "")));
+    throw InputError(
+        describe(file_, field(key), std::to_string(x) + " is out of range; allowed " + range(min, max, "")));
   }
   return int(x);
 }
@@ -68,7 +74,8 @@ int FieldReader::integer(const std::string& key, int min, int max, std::optional
 bool FieldReader::boolean(const std::string& key, std::optional<bool> def) {
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
-  if (!v->is_boolean()) throw InputError(describe(file_, field(key), "expected true or false, got " + v->dump()));
+  if (!v->is_boolean())
+    throw InputError(describe(file_, field(key), "expected true or false, got " + v->dump()));
   return v->get<bool>();
 }
 
@@ -76,15 +83,17 @@ glm::vec3 FieldReader::vec3(const std::string& key, double min, double max, std:
                             const std::string& unit) {
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
-  if (!v->is_array() || v->size() != 3 || !(*v)[0].is_number() || !(*v)[1].is_number() || !(*v)[2].is_number()) {
+  if (!v->is_array() || v->size() != 3 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
+      !(*v)[2].is_number()) {
     throw InputError(describe(file_, field(key), "expected [x, y, z] numbers, got " + v->dump()));
   }
   glm::vec3 r;
   for (int i = 0; i < 3; ++i) {
     const double x = (*v)[std::size_t(i)].get<double>();
     if (!std::isfinite(x) || x < min || x > max) {
-      throw InputError(describe(file_, field(key), "component " + std::to_string(i) + " = " + num(x) +
-                                                       " is out of range; allowed " + range(min, max, unit)));
+      throw InputError(describe(file_, field(key),
+                                "component " + std::to_string(i) + " = " + num(x) +
+                                    " is out of range; allowed " + range(min, max, unit)));
     }
     r[i] = float(x);
   }
@@ -131,8 +140,9 @@ SceneFile parseScene(const std::string& text, const std::string& path) {
         ++col;
       }
     }
-    throw InputError(describe(path, "", "malformed JSON at line " + std::to_string(line) + ", column " +
-                                            std::to_string(col) + ": " + e.what()));
+    throw InputError(describe(path, "",
+                              "malformed JSON at line " + std::to_string(line) + ", column " +
+                                  std::to_string(col) + ": " + e.what()));
   }
   FieldReader r(j, path, "");
   SceneFile s;
@@ -149,7 +159,8 @@ SceneFile parseScene(const std::string& text, const std::string& path) {
     s.emitters = *e;
   }
   if (auto* o = r.raw("operations")) {
-    if (!o->is_array()) throw InputError(describe(path, "operations", "expected an array of operation objects"));
+    if (!o->is_array())
+      throw InputError(describe(path, "operations", "expected an array of operation objects"));
     s.operations = *o;
   }
   if (auto* c = r.raw("camera")) {

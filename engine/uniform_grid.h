@@ -32,7 +32,9 @@ struct GridGeometry {
   std::size_t index(int i, int j, int k) const {
     return std::size_t(i) + std::size_t(shape.nx) * (std::size_t(j) + std::size_t(shape.ny) * std::size_t(k));
   }
-  glm::vec3 position(int i, int j, int k) const { return origin + spacing * glm::vec3(float(i), float(j), float(k)); }
+  glm::vec3 position(int i, int j, int k) const {
+    return origin + spacing * glm::vec3(float(i), float(j), float(k));
+  }
   // Position of the far corner point (nx-1, ny-1, nz-1).
   glm::vec3 extentMax() const { return position(shape.nx - 1, shape.ny - 1, shape.nz - 1); }
   // Continuous lattice coordinates of a world point (point (i,j,k) maps to (i,j,k)).
@@ -84,7 +86,8 @@ class UniformGrid {
     int i0, j0, k0;
     float fx, fy, fz;
     locate(p, i0, j0, k0, fx, fy, fz);
-    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1), k1 = std::min(k0 + 1, nz() - 1);
+    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1),
+              k1 = std::min(k0 + 1, nz() - 1);
     const T c00 = lerp(at(i0, j0, k0), at(i1, j0, k0), fx), c10 = lerp(at(i0, j1, k0), at(i1, j1, k0), fx);
     const T c01 = lerp(at(i0, j0, k1), at(i1, j0, k1), fx), c11 = lerp(at(i0, j1, k1), at(i1, j1, k1), fx);
     return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
@@ -96,7 +99,8 @@ class UniformGrid {
     int i0, j0, k0;
     float fx, fy, fz;
     locate(p, i0, j0, k0, fx, fy, fz);
-    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1), k1 = std::min(k0 + 1, nz() - 1);
+    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1),
+              k1 = std::min(k0 + 1, nz() - 1);
     const float gx = 1.0f - fx, gy = 1.0f - fy, gz = 1.0f - fz;
     at(i0, j0, k0) += amount * (gx * gy * gz);
     at(i1, j0, k0) += amount * (fx * gy * gz);
@@ -111,7 +115,8 @@ class UniformGrid {
   // Central-difference gradient at lattice point (i,j,k); one-sided on the boundary, zero along an axis
   // with a single point.
   glm::vec3 gradientAt(int i, int j, int k) const {
-    return {diff(i, nx(), [&](int a) { return at(a, j, k); }), diff(j, ny(), [&](int a) { return at(i, a, k); }),
+    return {diff(i, nx(), [&](int a) { return at(a, j, k); }),
+            diff(j, ny(), [&](int a) { return at(i, a, k); }),
             diff(k, nz(), [&](int a) { return at(i, j, a); })};
   }
   // Gradient at an arbitrary point: trilinear interpolation of the lattice gradients.
@@ -119,10 +124,13 @@ class UniformGrid {
     int i0, j0, k0;
     float fx, fy, fz;
     locate(p, i0, j0, k0, fx, fy, fz);
-    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1), k1 = std::min(k0 + 1, nz() - 1);
+    const int i1 = std::min(i0 + 1, nx() - 1), j1 = std::min(j0 + 1, ny() - 1),
+              k1 = std::min(k0 + 1, nz() - 1);
     auto g = [&](int a, int b, int c) { return gradientAt(a, b, c); };
-    const glm::vec3 c00 = glm::mix(g(i0, j0, k0), g(i1, j0, k0), fx), c10 = glm::mix(g(i0, j1, k0), g(i1, j1, k0), fx);
-    const glm::vec3 c01 = glm::mix(g(i0, j0, k1), g(i1, j0, k1), fx), c11 = glm::mix(g(i0, j1, k1), g(i1, j1, k1), fx);
+    const glm::vec3 c00 = glm::mix(g(i0, j0, k0), g(i1, j0, k0), fx),
+                    c10 = glm::mix(g(i0, j1, k0), g(i1, j1, k0), fx);
+    const glm::vec3 c01 = glm::mix(g(i0, j0, k1), g(i1, j0, k1), fx),
+                    c11 = glm::mix(g(i0, j1, k1), g(i1, j1, k1), fx);
     return glm::mix(glm::mix(c00, c10, fy), glm::mix(c01, c11, fy), fz);
   }
 

@@ -30,10 +30,14 @@ inline AxisSpan span(float q, float r, int n) {
 }
 
 // Support radius in cells: never narrower than a cell, never wider than the 64-point scratch rows.
-inline float cellRadius(float r) { return std::clamp(r, 0.5f, 31.0f); }
+inline float cellRadius(float r) {
+  return std::clamp(r, 0.5f, 31.0f);
+}
 
 // Clamp a lattice coordinate into the grid so that a vorton outside a fixed grid still deposits its mass.
-inline float clampQ(float q, int n) { return std::clamp(q, 0.0f, float(n - 1)); }
+inline float clampQ(float q, int n) {
+  return std::clamp(q, 0.0f, float(n - 1));
+}
 
 }  // namespace
 
@@ -68,9 +72,10 @@ GridGeometry fitGrid(const Vortons& v, float kernelScale, const GridFit& fit) {
   }
   if (count > fit.maxPoints) {
     throw InputError(describe("", "grid.spacing",
-                              "the density grid would need " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
-                                  "x" + std::to_string(dims[2]) + " points, more than grid.max_points = " +
-                                  std::to_string(fit.maxPoints) + "; increase grid.spacing"));
+                              "the density grid would need " + std::to_string(dims[0]) + "x" +
+                                  std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                                  " points, more than grid.max_points = " + std::to_string(fit.maxPoints) +
+                                  "; increase grid.spacing"));
   }
   g.shape = {dims[0], dims[1], dims[2]};
   g.origin = lo;

@@ -1,9 +1,9 @@
-// Vorton density excess -> DensityGrid. Each vorton spreads its mass (densityExcess * volume) over grid points
-// with a tensor-product cubic B-spline of support radius kernelScale * radius (2 x the core radius by default,
-// which is the partition of unity for vortons on a lattice of spacing = radius, so a uniformly filled ball
-// splats to a flat interior). Weights are normalized per vorton over the points that lie inside the grid,
-// so the total mass on the grid equals the vortons' total mass exactly (to float round-off), even for a fixed
-// grid that clips a vorton's support; vortons outside a fixed grid are clamped onto its boundary.
+// Vorton density excess -> DensityGrid. Each vorton spreads its mass (densityExcess * volume) over grid
+// points with a tensor-product cubic B-spline of support radius kernelScale * radius (2 x the core radius by
+// default, which is the partition of unity for vortons on a lattice of spacing = radius, so a uniformly
+// filled ball splats to a flat interior). Weights are normalized per vorton over the points that lie inside
+// the grid, so the total mass on the grid equals the vortons' total mass exactly (to float round-off), even
+// for a fixed grid that clips a vorton's support; vortons outside a fixed grid are clamped onto its boundary.
 //
 // Deterministic and parallel: points are owned by z-planes; each plane gathers the vortons whose support
 // reaches it, in ascending vorton order, so every point's sum has the same order at any thread count.
@@ -17,10 +17,10 @@
 namespace eddy {
 
 struct GridFit {
-  float spacing = 0.02f;   // m
-  int paddingCells = 4;    // empty cells kept beyond the splat support on every side
+  float spacing = 0.02f;              // m
+  int paddingCells = 4;               // empty cells kept beyond the splat support on every side
   std::size_t maxPoints = 64u << 20;  // refuse grids larger than this (memory guard)
-  int multiple = 8;        // round each dimension up to a multiple of this (stable sizes, block-friendly)
+  int multiple = 8;  // round each dimension up to a multiple of this (stable sizes, block-friendly)
 };
 
 // Geometry of a grid that holds every vorton's splat support plus padding. Throws InputError naming

@@ -59,7 +59,8 @@ void emit(const VortexRing& ring, Vortons& out) {
       // Cross-section circulation sum(omega dA) = Gamma exactly: omega dA = Gamma * w / sum.
       const double dA = d * d;
       const double omega = ring.circulation * s.w / (sum * dA);
-      const double arc = (R + s.u) * dPhi;  // the volume element of a torus grows with the distance from the axis
+      const double arc =
+          (R + s.u) * dPhi;  // the volume element of a torus grows with the distance from the axis
       const glm::vec3 x = ring.center + float(R + s.u) * radial + float(s.v) * axis;
       out.add(x, float(omega) * tangent, float(d), float(dA * arc), ring.densityExcess);
     }
@@ -80,8 +81,8 @@ void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed) {
         const glm::vec3 lattice = float(h) * glm::vec3(float(i), float(j), float(k));
         const double fraction = std::clamp(0.5 + (ball.radius - glm::length(lattice)) / h, 0.0, 1.0);
         if (fraction <= 0.0) continue;
-        const glm::vec3 jit =
-            ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng)) : glm::vec3(0.0f);
+        const glm::vec3 jit = ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng))
+                                                 : glm::vec3(0.0f);
         out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(fraction * h * h * h),
                 ball.densityExcess);
       }
@@ -104,8 +105,9 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
       v.ringRadius = float(r.number("ring_radius", 1e-4, 1e3, std::nullopt, "m"));
       v.coreRadius = float(r.number("core_radius", 1e-5, 1e3, std::nullopt, "m"));
       if (v.coreRadius > 0.5f * v.ringRadius) {
-        throw InputError(describe(file, prefix + ".core_radius",
-                                  "must be at most half of ring_radius (" + std::to_string(v.ringRadius) + ")"));
+        throw InputError(
+            describe(file, prefix + ".core_radius",
+                     "must be at most half of ring_radius (" + std::to_string(v.ringRadius) + ")"));
       }
       v.circulation = float(r.number("circulation", -1e4, 1e4, std::nullopt, "m^2/s"));
       v.vortons = r.integer("vortons", 16, kMaxEmitterVortons, v.vortons);

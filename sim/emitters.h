@@ -43,6 +43,7 @@ void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed = 1);
 
 // Reads the scene's "emitters" array and appends every emitter's vortons. Returns the largest density excess
 // any emitter gives (0 if none), which sets the default liquid threshold.
-float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out, std::uint64_t seed = 1);
+float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out,
+                std::uint64_t seed = 1);
 
 }  // namespace eddy

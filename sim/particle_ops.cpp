@@ -25,11 +25,14 @@ float uniform(std::mt19937_64& rng, float lo, float hi) {
   return lo + (hi - lo) * u;
 }
 
-float spread(std::mt19937_64& rng, float base, float s) { return s > 0.0f ? base + uniform(rng, -s, s) : base; }
+float spread(std::mt19937_64& rng, float base, float s) {
+  return s > 0.0f ? base + uniform(rng, -s, s) : base;
+}
 
 ParticleTarget readTarget(FieldReader& r) {
-  return r.text("target", {"tracers", "vortons"}, std::string("tracers")) == "vortons" ? ParticleTarget::Vortons
-                                                                                        : ParticleTarget::Tracers;
+  return r.text("target", {"tracers", "vortons"}, std::string("tracers")) == "vortons"
+             ? ParticleTarget::Vortons
+             : ParticleTarget::Tracers;
 }
 
 void basis(const glm::vec3& axis, glm::vec3& e1, glm::vec3& e2) {
@@ -79,7 +82,8 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
         op.fuelSpread = float(sr.number("fuel", 0.0, 1.0, 0.0));
         sr.finish();
         if (op.coreSpread >= op.core) {
-          throw InputError(describe(file, prefix + ".spread.core_radius", "must be smaller than template.core_radius"));
+          throw InputError(
+              describe(file, prefix + ".spread.core_radius", "must be smaller than template.core_radius"));
         }
       }
     } else if (type == "kill_age") {
@@ -100,7 +104,8 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
       op.radius = float(r.number("radius", 1e-4, 1e3, std::nullopt, "m"));
       op.speed = float(r.number("speed", 0.0, 1e3, std::nullopt, "m/s"));
       op.core = float(r.number("core_radius", 1e-5, 1e3, 0.25 * op.radius, "m"));
-      if (op.core > op.radius) throw InputError(describe(file, prefix + ".core_radius", "must not exceed radius"));
+      if (op.core > op.radius)
+        throw InputError(describe(file, prefix + ".core_radius", "must not exceed radius"));
       op.density = float(r.number("density_excess", -1e5, 1e5, 0.0, "kg/m^3"));
     }
     r.finish();
@@ -111,7 +116,8 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
 glm::vec3 ParticleOps::samplePosition(Op& op) {
   switch (op.shape) {
     case Shape::Box:
-      return op.center + glm::vec3(uniform(op.rng, -0.5f, 0.5f) * op.size.x, uniform(op.rng, -0.5f, 0.5f) * op.size.y,
+      return op.center + glm::vec3(uniform(op.rng, -0.5f, 0.5f) * op.size.x,
+                                   uniform(op.rng, -0.5f, 0.5f) * op.size.y,
                                    uniform(op.rng, -0.5f, 0.5f) * op.size.z);
     case Shape::Disc: {
       glm::vec3 e1, e2;
@@ -136,7 +142,8 @@ void ParticleOps::emit(Op& op, int n, Vortons& v, Tracers& t) {
       t.add(x);
       continue;
     }
-    const glm::vec3 w(spread(op.rng, op.vorticity.x, op.vorticitySpread.x), spread(op.rng, op.vorticity.y, op.vorticitySpread.y),
+    const glm::vec3 w(spread(op.rng, op.vorticity.x, op.vorticitySpread.x),
+                      spread(op.rng, op.vorticity.y, op.vorticitySpread.y),
                       spread(op.rng, op.vorticity.z, op.vorticitySpread.z));
     const float core = spread(op.rng, op.core, op.coreSpread);
     v.add(x, w, core, core * core * core, spread(op.rng, op.density, op.densitySpread));
@@ -159,7 +166,8 @@ void ParticleOps::emitJetRing(Op& op, Vortons& v) {
     const float phi = float(2.0 * std::numbers::pi) * (float(k) + phase) / float(n);
     const glm::vec3 radial = std::cos(phi) * e1 + std::sin(phi) * e2;
     const glm::vec3 tangent = glm::cross(op.axis, radial);
-    v.add(op.center + op.radius * radial + 0.5f * op.core * op.axis, omega * tangent, op.core, volume, op.density);
+    v.add(op.center + op.radius * radial + 0.5f * op.core * op.axis, omega * tangent, op.core, volume,
+          op.density);
   }
 }
 

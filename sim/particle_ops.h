@@ -1,11 +1,12 @@
 // Particle operations: composable steps from the scene's "operations" array, applied every step.
 //
 //   {"type": "emit", "target": "tracers"|"vortons", "rate": particles/s, "count": emitted once at load,
-//    "shape": "sphere"|"box"|"disc", "center": [..], "radius": m (sphere, disc), "size": [..] (box edge lengths),
-//    "axis": [..] (disc normal), "template": {"vorticity": [..], "density_excess": .., "core_radius": ..,
-//    "temperature": .., "fuel": ..}, "spread": {same keys: uniform +- spread per field}}
+//    "shape": "sphere"|"box"|"disc", "center": [..], "radius": m (sphere, disc), "size": [..] (box edge
+//    lengths), "axis": [..] (disc normal), "template": {"vorticity": [..], "density_excess": ..,
+//    "core_radius": .., "temperature": .., "fuel": ..}, "spread": {same keys: uniform +- spread per field}}
 //   {"type": "kill_age", "target": ..., "max_age": s}         removes particles older than max_age
-//   {"type": "wind", "target": ..., "velocity": [..]}         adds a uniform velocity to the target's advection
+//   {"type": "wind", "target": ..., "velocity": [..]}         adds a uniform velocity to the target's
+//   advection
 //   {"type": "jet", "center": [..], "axis": [..], "radius": R, "speed": U, "core_radius": delta,
 //    "density_excess": ..}
 //      a round jet by the slug model: the nozzle lip sheds circulation at dGamma/dt = U^2 / 2 as rings of

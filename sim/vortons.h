@@ -27,7 +27,8 @@ struct Vortons {
   void reserve(std::size_t n);
   void clear();
   // Appends one vorton; scalars default to zero.
-  void add(const glm::vec3& x, const glm::vec3& omega, float radius, float volume, float densityExcess = 0.0f);
+  void add(const glm::vec3& x, const glm::vec3& omega, float radius, float volume,
+           float densityExcess = 0.0f);
 };
 
 // Passive tracers: advected by the flow, carrying an age and the density they sample from the grid.

@@ -33,7 +33,9 @@ struct World::Settings {
   float remeshSpacing, remeshThreshold;
 };
 
-World::World() { declareParameters(params_); }
+World::World() {
+  declareParameters(params_);
+}
 World::~World() = default;
 
 void World::declareParameters(ParameterSet& p) {
@@ -42,10 +44,12 @@ void World::declareParameters(ParameterSet& p) {
                   "Explicit Runge-Kutta scheme: rk2 (midpoint, 2 velocity evaluations) or rk3 (Kutta, 3).");
   p.declareReal("time.cfl", 0.5, 0.01, 5.0, "",
                 "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u|.");
-  p.declareChoice("velocity.solver", "direct", velocitySolverNames(),
-                  "How velocity is computed from vorticity (direct: O(N^2) Biot-Savart, Rosenhead-Moore core).");
-  p.declareChoice("velocity.core", "rosenhead_moore", coreNames(),
-                  "Regularized core of the Biot-Savart kernel: rosenhead_moore (low-order algebraic) or gaussian.");
+  p.declareChoice(
+      "velocity.solver", "direct", velocitySolverNames(),
+      "How velocity is computed from vorticity (direct: O(N^2) Biot-Savart, Rosenhead-Moore core).");
+  p.declareChoice(
+      "velocity.core", "rosenhead_moore", coreNames(),
+      "Regularized core of the Biot-Savart kernel: rosenhead_moore (low-order algebraic) or gaussian.");
   p.declareReal("velocity.theta", 0.4, 0.0, 1.5, "",
                 "Treecode opening angle: a cell of size s at distance d is used whole when s < theta d.");
   p.declareInt("velocity.leaf_size", 16, 1, 1024, "vortons", "Treecode: most vortons in a leaf cell.");
@@ -56,10 +60,12 @@ void World::declareParameters(ParameterSet& p) {
                   "trilinearly) or direct (the solver at every tracer at every stage).");
   p.declareReal("tracers.grid_spacing", 0.0, 0.0, 10.0, "m",
                 "Cell size of the tracers' velocity grid; 0 = twice grid.spacing.");
-  p.declareBool("vorticity.stretching", true, "Vortex stretching and tilting (omega . grad) u at the physical rate.");
+  p.declareBool("vorticity.stretching", true,
+                "Vortex stretching and tilting (omega . grad) u at the physical rate.");
   p.declareReal("vorticity.baroclinic", 1.0, 0.0, 100.0, "",
                 "Scale of baroclinic generation (grad rho x g) / rho0; 1 is physical, 0 turns buoyancy off.");
-  p.declareVec3("fluid.gravity", glm::vec3(0.0f, -9.81f, 0.0f), -1000.0, 1000.0, "m/s^2", "Gravitational acceleration.");
+  p.declareVec3("fluid.gravity", glm::vec3(0.0f, -9.81f, 0.0f), -1000.0, 1000.0, "m/s^2",
+                "Gravitational acceleration.");
   p.declareReal("fluid.ambient_density", 1000.0, 1e-3, 1e5, "kg/m^3",
                 "Density of the ambient fluid (rho0 of the Boussinesq approximation).");
   p.declareReal("fluid.viscosity", 0.0, 0.0, 10.0, "m^2/s",
@@ -68,15 +74,18 @@ void World::declareParameters(ParameterSet& p) {
                 "Diffusivity of the vortons' density excess, by the same particle strength exchange.");
   p.declareInt("remesh.period", 0, 0, 100000, "steps",
                "Redistribute the vortons onto a lattice (M4' kernel) every this many steps; 0 = never.");
-  p.declareReal("remesh.spacing", 0.0, 0.0, 10.0, "m", "Lattice spacing of remeshing; 0 = the largest core radius.");
-  p.declareReal("remesh.threshold", 1e-4, 0.0, 1.0, "",
-                "Lattice vortons whose strength and density are below this fraction of the largest are dropped.");
+  p.declareReal("remesh.spacing", 0.0, 0.0, 10.0, "m",
+                "Lattice spacing of remeshing; 0 = the largest core radius.");
+  p.declareReal(
+      "remesh.threshold", 1e-4, 0.0, 1.0, "",
+      "Lattice vortons whose strength and density are below this fraction of the largest are dropped.");
   p.declareReal("splat.kernel_scale", 2.0, 0.5, 8.0, "",
                 "Support radius of a vorton's density splat, in multiples of its core radius.");
   p.declareChoice("grid.mode", "fit", {"fit", "fixed"},
                   "fit: the density grid follows the vortons each step; fixed: grid.min to grid.max.");
   p.declareReal("grid.spacing", 0.02, 1e-4, 10.0, "m", "Cell size of the density and signed-distance grids.");
-  p.declareInt("grid.padding", 4, 0, 256, "cells", "Empty cells kept around the vortons' splat support (fit mode).");
+  p.declareInt("grid.padding", 4, 0, 256, "cells",
+               "Empty cells kept around the vortons' splat support (fit mode).");
   p.declareInt("grid.max_points", 32 << 20, 8, std::int64_t(1) << 30, "points",
                "Largest grid allowed (memory guard: each point costs about 16 bytes).");
   p.declareVec3("grid.min", glm::vec3(-1.0f), -1e4, 1e4, "m", "Lower corner of the fixed grid.");
@@ -87,11 +96,13 @@ void World::declareParameters(ParameterSet& p) {
                   "Which side of the threshold is liquid: dense (a drop) or light (a bubble).");
   p.declareReal("surface.max_distance", 0.0, 0.0, 1e6, "m",
                 "Clamp of the signed distance field (a narrow band); 0 means unbounded.");
-  p.declareReal("surface.tolerance", 1e-4, 1e-7, 1.0, "cells", "Eikonal convergence tolerance, in cell widths.");
+  p.declareReal("surface.tolerance", 1e-4, 1e-7, 1.0, "cells",
+                "Eikonal convergence tolerance, in cell widths.");
   p.declareInt("surface.max_iterations", 64, 1, 10000, "", "Cap on rounds of 8 fast sweeps.");
   const auto strategies = LiquidSurface::strategies();
-  p.declareChoice("surface.strategy", SurfaceSettings{}.strategy, strategies,
-                  "Distance fill: feature_transform (exact Euclidean, fastest) or a fast-sweeping Eikonal schedule.");
+  p.declareChoice(
+      "surface.strategy", SurfaceSettings{}.strategy, strategies,
+      "Distance fill: feature_transform (exact Euclidean, fastest) or a fast-sweeping Eikonal schedule.");
 }
 
 World::Settings World::readSettings() const {
@@ -222,9 +233,10 @@ void World::updateSurface(const Settings& s) {
         count *= std::size_t(dims[a]);
       }
       if (count > s.fit.maxPoints) {
-        throw InputError(describe("", "grid.spacing",
-                                  "the fixed grid would need " + std::to_string(count) +
-                                      " points, more than grid.max_points = " + std::to_string(s.fit.maxPoints)));
+        throw InputError(
+            describe("", "grid.spacing",
+                     "the fixed grid would need " + std::to_string(count) +
+                         " points, more than grid.max_points = " + std::to_string(s.fit.maxPoints)));
       }
       g.shape = {dims[0], dims[1], dims[2]};
     } else {
@@ -249,8 +261,9 @@ void World::updateDiagnostics(const Settings& s) {
   for (float d : density_.values()) mass += d;
   stats_.gridMass = mass * double(h) * double(h) * double(h);
   tracers_.density.resize(tracers_.size());
-  parallel::forEach(0, tracers_.size(), [&](std::size_t i) { tracers_.density[i] = density_.sample(tracers_.position[i]); },
-                    4096);
+  parallel::forEach(
+      0, tracers_.size(), [&](std::size_t i) { tracers_.density[i] = density_.sample(tracers_.position[i]); },
+      4096);
   omegaMagnitude_.resize(vortons_.size());
   for (std::size_t i = 0; i < vortons_.size(); ++i) omegaMagnitude_[i] = glm::length(vortons_.vorticity[i]);
 }
@@ -286,9 +299,10 @@ void World::tracerVelocityGrid(const Settings& s) {
   for (int a = 0; a < 3; ++a) {
     const double cells = std::ceil((hi[a] - lo[a]) / h);
     if (!(cells < 4096)) {
-      throw InputError(describe("", "tracers.grid_spacing",
-                                "the tracers spread over more than 4096 cells along an axis; increase the spacing "
-                                "or use tracers.velocity = direct"));
+      throw InputError(
+          describe("", "tracers.grid_spacing",
+                   "the tracers spread over more than 4096 cells along an axis; increase the spacing "
+                   "or use tracers.velocity = direct"));
     }
     dims[a] = int(cells) + 1;
     count *= std::size_t(dims[a]);
@@ -410,16 +424,19 @@ void World::step() {
     {
       auto scope = profiler_.scope("advect");
       midpoint_ = vortons_;  // the stage's sources: a full vorton set with moved positions and vorticity
-      parallel::forEach(0, n, [&](std::size_t i) {
-        glm::vec3 dx(0.0f), dw(0.0f);
-        for (int j = 0; j < st; ++j) {
-          const float w = float(dt * tab.a[st][j]);
-          dx += w * ku_[j][i];
-          dw += w * kr_[j][i];
-        }
-        midpoint_.position[i] += dx;
-        midpoint_.vorticity[i] += dw;
-      }, 1024);
+      parallel::forEach(
+          0, n,
+          [&](std::size_t i) {
+            glm::vec3 dx(0.0f), dw(0.0f);
+            for (int j = 0; j < st; ++j) {
+              const float w = float(dt * tab.a[st][j]);
+              dx += w * ku_[j][i];
+              dw += w * kr_[j][i];
+            }
+            midpoint_.position[i] += dx;
+            midpoint_.vorticity[i] += dw;
+          },
+          1024);
       tracerStage_.resize(nt);
       for (std::size_t i = 0; tracersDirect && i < nt; ++i) {
         glm::vec3 dx(0.0f);
@@ -438,16 +455,19 @@ void World::step() {
   }
   {
     auto scope = profiler_.scope("advect");
-    parallel::forEach(0, n, [&](std::size_t i) {
-      glm::vec3 dx(0.0f), dw(0.0f);
-      for (int j = 0; j < tab.stages; ++j) {
-        const float w = float(dt * tab.b[j]);
-        dx += w * ku_[j][i];
-        dw += w * kr_[j][i];
-      }
-      vortons_.position[i] += dx;
-      vortons_.vorticity[i] += dw;
-    }, 1024);
+    parallel::forEach(
+        0, n,
+        [&](std::size_t i) {
+          glm::vec3 dx(0.0f), dw(0.0f);
+          for (int j = 0; j < tab.stages; ++j) {
+            const float w = float(dt * tab.b[j]);
+            dx += w * ku_[j][i];
+            dw += w * kr_[j][i];
+          }
+          vortons_.position[i] += dx;
+          vortons_.vorticity[i] += dw;
+        },
+        1024);
     for (std::size_t i = 0; tracersDirect && i < nt; ++i) {
       glm::vec3 dx(0.0f);
       for (int j = 0; j < tab.stages; ++j) dx += float(dt * tab.b[j]) * kt_[j][i];
@@ -483,7 +503,9 @@ void World::step() {
 }
 
 namespace {
-nlohmann::json vec(const glm::vec3& v) { return {v.x, v.y, v.z}; }
+nlohmann::json vec(const glm::vec3& v) {
+  return {v.x, v.y, v.z};
+}
 }  // namespace
 
 nlohmann::json World::statsJson() const {

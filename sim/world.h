@@ -104,7 +104,8 @@ class World {
   std::uint64_t seed_ = 1;
   std::vector<glm::vec3> velocity_, velocityMid_;
   std::vector<glm::mat3> gradient_, gradientMid_;
-  std::vector<std::vector<glm::vec3>> ku_, kr_, kt_;  // per RK stage: vorton velocity, vorticity rate, tracer velocity
+  std::vector<std::vector<glm::vec3>> ku_, kr_,
+      kt_;  // per RK stage: vorton velocity, vorticity rate, tracer velocity
   std::vector<glm::vec3> tracerStage_, tracerVelocity_;
   UniformGrid<glm::vec3> velocityGrid_;
   CellList cells_;

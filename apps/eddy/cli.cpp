@@ -26,8 +26,9 @@ long long Args::integer(const std::string& name, long long min, long long max) {
     used = 0;
   }
   if (used != v.size() || x < min || x > max) {
-    throw InputError(describe("", name, "'" + v + "' is not an integer in [" + std::to_string(min) + ", " +
-                                            std::to_string(max) + "]"));
+    throw InputError(describe(
+        "", name,
+        "'" + v + "' is not an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
   }
   return x;
 }
@@ -42,13 +43,16 @@ double Args::number(const std::string& name, double min, double max) {
     used = 0;
   }
   if (used != v.size() || !(x >= min && x <= max)) {
-    throw InputError(describe("", name, "'" + v + "' is not a number in [" + std::to_string(min) + ", " +
-                                            std::to_string(max) + "]"));
+    throw InputError(describe(
+        "", name,
+        "'" + v + "' is not a number in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
   }
   return x;
 }
 
-bool isTerminal(int fd) { return ::isatty(fd) != 0; }
+bool isTerminal(int fd) {
+  return ::isatty(fd) != 0;
+}
 
 void applyThreads(int threads) {
   parallel::setThreadCount(threads);

@@ -188,8 +188,9 @@ int runRunCommand(const std::vector<std::string>& argv) {
   std::ofstream(outDir + "/summary.json") << summary.dump(2) << '\n';
 
   if (!quiet) {
-    std::printf("eddy run: %s, %lld steps in %.2f s (%.1f steps/s), %zu vortons, %d threads\n", scene.path.c_str(),
-                steps, wall, summary["steps_per_s"].get<double>(), world.vortons().size(), parallel::threadCount());
+    std::printf("eddy run: %s, %lld steps in %.2f s (%.1f steps/s), %zu vortons, %d threads\n",
+                scene.path.c_str(), steps, wall, summary["steps_per_s"].get<double>(), world.vortons().size(),
+                parallel::threadCount());
     std::printf("%s", prof.summaryTable().c_str());
     std::printf("wrote %d frames, stats.jsonl and summary.json to %s\n", frames,
                 std::filesystem::absolute(outDir).lexically_normal().c_str());

@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
     if (command == "render") return eddy::runRenderCommand(args);
     if (command == "sdf") return eddy::runSdfCommand(args);
     if (command == "velocity-error") return eddy::runVelocityErrorCommand(args);
-    std::fprintf(stderr, "eddy: unknown command '%s' (commands: run, render, sdf, velocity-error; see eddy --help)\n",
+    std::fprintf(stderr,
+                 "eddy: unknown command '%s' (commands: run, render, sdf, velocity-error; see eddy --help)\n",
                  command.c_str());
     return 2;
   } catch (const eddy::InputError& e) {
@@ -49,7 +50,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
     return 1;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "eddy %s: error: out of memory (reduce grid size or vorton count)\n", command.c_str());
+    std::fprintf(stderr, "eddy %s: error: out of memory (reduce grid size or vorton count)\n",
+                 command.c_str());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "eddy %s: internal error: %s\n", command.c_str(), e.what());

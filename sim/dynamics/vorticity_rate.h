@@ -1,5 +1,6 @@
 // Right-hand side of the inviscid Boussinesq vorticity equation for each vorton:
-//   d omega / dt = (omega . grad) u                [stretching and tilting, full physical rate, classical form]
+//   d omega / dt = (omega . grad) u                [stretching and tilting, full physical rate, classical
+//   form]
 //                + baroclinicScale * (grad rho x g) / rho0   [baroclinic generation]
 // grad rho comes from the splatted density grid (density excess; the ambient density is uniform), sampled
 // at the vorton. With rho0 the ambient density. Cost O(N), parallel over vortons.
@@ -16,9 +17,9 @@ namespace eddy {
 
 struct VorticitySettings {
   bool stretching = true;
-  float baroclinicScale = 1.0f;        // 1 = physical
+  float baroclinicScale = 1.0f;           // 1 = physical
   glm::vec3 gravity{0.0f, -9.81f, 0.0f};  // m/s^2
-  float ambientDensity = 1000.0f;      // rho0, kg/m^3
+  float ambientDensity = 1000.0f;         // rho0, kg/m^3
 };
 
 // out[i] = d omega_i / dt at positions[i], vorticity[i], with gradient[i] (column b = du/dx_b).

@@ -26,7 +26,7 @@ struct SurfaceSettings {
   // feature transform, non-iterative, feature_transform.h) or a fast-sweeping schedule ("wavefront",
   // "hyperplane", "serial"), the Eikonal reference.
   std::string strategy = "feature_transform";
-                                       // that ignores tolerance, maxIterations, blockSize and closestPoint
+  // that ignores tolerance, maxIterations, blockSize and closestPoint
   // Added for issue 3 (defaults keep the meaning above):
   int blockSize = 16;        // edge, in points, of the cubic blocks the fill schedules (2..256); values agree
                              // across block sizes to within the tolerance

@@ -4,9 +4,10 @@
 // finite everywhere, tending to the singular Biot-Savart law far from the cores, with the analytic gradient.
 // Sources are packed into structure-of-arrays float buffers so the inner loop vectorizes (AVX2/FMA clone
 // chosen at run time); targets are split across threads; every target's sum runs in source order, so results
-// do not depend on the thread count. Cost per pair, one core of the dev machine (docs/benchmarks-velocity.md):
-// Rosenhead-Moore ~3e9 pairs/s velocity, 1e9 with gradient; Gaussian 0.66e9 and 0.39e9. Radii below 1e-6 m are
-// treated as 1e-6 m (kernels::kMinDelta2) so coincident vortons give finite values.
+// do not depend on the thread count. Cost per pair, one core of the dev machine
+// (docs/benchmarks-velocity.md): Rosenhead-Moore ~3e9 pairs/s velocity, 1e9 with gradient; Gaussian 0.66e9
+// and 0.39e9. Radii below 1e-6 m are treated as 1e-6 m (kernels::kMinDelta2) so coincident vortons give
+// finite values.
 #pragma once
 
 #include "sim/velocity/kernels.h"

@@ -7,15 +7,20 @@
 
 namespace eddy {
 
-std::vector<std::string> coreNames() { return {"rosenhead_moore", "gaussian"}; }
+std::vector<std::string> coreNames() {
+  return {"rosenhead_moore", "gaussian"};
+}
 
 CoreKind parseCore(const std::string& name) {
   if (name == "rosenhead_moore") return CoreKind::RosenheadMoore;
   if (name == "gaussian") return CoreKind::Gaussian;
-  throw InputError(describe("", "velocity.core", "unknown core '" + name + "'; known: rosenhead_moore, gaussian"));
+  throw InputError(
+      describe("", "velocity.core", "unknown core '" + name + "'; known: rosenhead_moore, gaussian"));
 }
 
-std::vector<std::string> velocitySolverNames() { return {"direct", "treecode", "poisson"}; }
+std::vector<std::string> velocitySolverNames() {
+  return {"direct", "treecode", "poisson"};
+}
 
 std::unique_ptr<VelocitySolver> makeVelocitySolver(const std::string& name) {
   if (name == "direct") return std::make_unique<DirectSolver>();

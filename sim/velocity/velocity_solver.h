@@ -19,14 +19,14 @@ enum class CoreKind {
   RosenheadMoore,  // low-order algebraic: K = (r^2 + delta^2)^(-3/2)
   Gaussian,        // high-order: K = [erf(rho/sqrt2) - sqrt(2/pi) rho exp(-rho^2/2)] / r^3, rho = r / delta
 };
-std::vector<std::string> coreNames();                  // in CoreKind order: "rosenhead_moore", "gaussian"
-CoreKind parseCore(const std::string& name);           // throws InputError for an unknown name
+std::vector<std::string> coreNames();         // in CoreKind order: "rosenhead_moore", "gaussian"
+CoreKind parseCore(const std::string& name);  // throws InputError for an unknown name
 
 // Everything a solver may be tuned by; the World fills it from the "velocity.*" parameters each step.
 struct VelocityOptions {
   CoreKind core = CoreKind::RosenheadMoore;
-  float theta = 0.4f;        // treecode opening angle: a cell of size s at distance d is used whole if s < theta d
-  int leafSize = 16;         // treecode: most vortons in a leaf
+  float theta = 0.4f;  // treecode opening angle: a cell of size s at distance d is used whole if s < theta d
+  int leafSize = 16;   // treecode: most vortons in a leaf
   float gridSpacing = 0.0f;  // poisson: cell size in m; 0 = automatic (from the vortons' core radii)
   int gridPadding = 4;       // poisson: cells kept around the vortons' support
 };
@@ -40,8 +40,8 @@ class VelocitySolver {
   // Velocity u(x) induced by `sources` at each point of `at`. When `gradient` is not empty it receives the
   // velocity gradient with column b = du/dx_b (so gradient[i] * w = (w . grad) u), in 1/s.
   // `at` may alias sources.position. Spans must have equal sizes (gradient may be empty).
-  virtual void computeVelocity(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
-                               std::span<glm::mat3> gradient = {}) = 0;
+  virtual void computeVelocity(const Vortons& sources, std::span<const glm::vec3> at,
+                               std::span<glm::vec3> velocity, std::span<glm::mat3> gradient = {}) = 0;
 
  protected:
   VelocityOptions options_;

@@ -67,7 +67,8 @@ TEST_F(Cli, RunWritesFramesStatsAndSummaryWithTheDocumentedFields) {
   const Result r = eddy("run " + scene + " --steps 4 --frames-every 2 --out " + out + " --threads 2");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("eikonal"), std::string::npos) << "timing table: " << r.output;
-  for (const char* f : {"frame_00000.png", "frame_00002.png", "frame_00004.png", "stats.jsonl", "summary.json"}) {
+  for (const char* f :
+       {"frame_00000.png", "frame_00002.png", "frame_00004.png", "stats.jsonl", "summary.json"}) {
     EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
   }
   EXPECT_FALSE(fs::exists(fs::path(out) / "frame_00001.png"));
@@ -81,9 +82,9 @@ TEST_F(Cli, RunWritesFramesStatsAndSummaryWithTheDocumentedFields) {
   while (std::getline(in, line)) {
     const auto j = nlohmann::json::parse(line);
     EXPECT_EQ(j["step"].get<int>(), lines);
-    for (const char* k : {"step", "time", "dt", "vortons", "tracers", "stage_ms", "total_vorticity", "linear_impulse",
-                          "angular_impulse", "kinetic_energy", "enstrophy", "max_vorticity", "centroid",
-                          "liquid_volume", "sdf_ms"}) {
+    for (const char* k : {"step", "time", "dt", "vortons", "tracers", "stage_ms", "total_vorticity",
+                          "linear_impulse", "angular_impulse", "kinetic_energy", "enstrophy", "max_vorticity",
+                          "centroid", "liquid_volume", "sdf_ms"}) {
       EXPECT_TRUE(j.contains(k)) << k << " missing in " << line;
     }
     for (const char* k : {"total_vorticity", "linear_impulse", "angular_impulse", "centroid"}) {
@@ -110,7 +111,8 @@ TEST_F(Cli, RunWritesFramesStatsAndSummaryWithTheDocumentedFields) {
 TEST_F(Cli, SetOverridesAndSeedAreApplied) {
   const std::string scene = write("tiny.json", kTinyScene);
   const std::string out = (dir_ / "o").string();
-  const Result r = eddy("run " + scene + " --steps 1 --frames-every 0 --quiet --set time.dt=0.004 --seed 9 --out " + out);
+  const Result r =
+      eddy("run " + scene + " --steps 1 --frames-every 0 --quiet --set time.dt=0.004 --seed 9 --out " + out);
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(out + "/stats.jsonl");
   std::string l0, l1;
@@ -167,8 +169,8 @@ TEST_F(Cli, MissingFileAndBadOptionsExit2) {
 }
 
 TEST_F(Cli, GridTooLargeIsAClearError) {
-  const Result r = eddy("run " + write("ok.json", kTinyScene) +
-                        " --set grid.spacing=0.0001 --frames-every 0 --steps 1");
+  const Result r =
+      eddy("run " + write("ok.json", kTinyScene) + " --set grid.spacing=0.0001 --frames-every 0 --steps 1");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("grid.max_points"), std::string::npos) << r.output;
 }
@@ -179,7 +181,8 @@ TEST_F(Cli, HelpDescribesEveryOption) {
   for (const char* c : {"run", "render", "sdf"}) EXPECT_NE(top.output.find(c), std::string::npos);
   const Result run = eddy("run --help");
   EXPECT_EQ(run.code, 0);
-  for (const char* o : {"--steps", "--out", "--frames-every", "--set", "--threads", "--seed", "--width", "--height"}) {
+  for (const char* o :
+       {"--steps", "--out", "--frames-every", "--set", "--threads", "--seed", "--width", "--height"}) {
     EXPECT_NE(run.output.find(o), std::string::npos) << o;
   }
   const Result render = eddy("render --help");
@@ -189,15 +192,16 @@ TEST_F(Cli, HelpDescribesEveryOption) {
   }
   const Result sdf = eddy("sdf --help");
   EXPECT_EQ(sdf.code, 0);
-  for (const char* o : {"--density", "--threshold", "--out", "--spacing", "--max-distance", "--strategy", "--threads",
-                        "--repeat"}) {
+  for (const char* o : {"--density", "--threshold", "--out", "--spacing", "--max-distance", "--strategy",
+                        "--threads", "--repeat"}) {
     EXPECT_NE(sdf.output.find(o), std::string::npos) << o;
   }
 }
 
 TEST_F(Cli, RenderWritesOneFrame) {
   const std::string png = (dir_ / "one.png").string();
-  const Result r = eddy("render " + write("ok.json", kTinyScene) + " --step 2 --out " + png + " --width 80 --height 50");
+  const Result r =
+      eddy("render " + write("ok.json", kTinyScene) + " --step 2 --out " + png + " --width 80 --height 50");
   ASSERT_EQ(r.code, 0) << r.output;
   const eddy::Image img = eddy::readPng(png);
   EXPECT_EQ(img.width, 80);
@@ -216,7 +220,8 @@ TEST_F(Cli, SdfOfASphereDensity) {
       }
   const std::string in = (dir_ / "d.npy").string(), out = (dir_ / "s.npy").string();
   eddy::writeNpy(in, {std::size_t(n), std::size_t(n), std::size_t(n)}, d.data());
-  const Result r = eddy("sdf --density " + in + " --threshold 0.5 --out " + out + " --spacing 0.1 --repeat 2");
+  const Result r =
+      eddy("sdf --density " + in + " --threshold 0.5 --out " + out + " --spacing 0.1 --repeat 2");
   ASSERT_EQ(r.code, 0) << r.output;
   const auto line = nlohmann::json::parse(r.output.substr(r.output.find('{')));
   for (const char* k : {"identify_ms", "fill_ms", "total_ms", "voxels", "threads", "strategy"}) {

@@ -16,13 +16,15 @@ const char* kSolvers[] = {"direct", "treecode", "poisson"};
 eddy::SceneFile dropScene(double spacing, long tracers) {
   std::string ops = "[]";
   if (tracers > 0) {
-    ops = R"([{"type": "emit", "target": "tracers", "shape": "sphere", "center": [0, 0.3, 0], "radius": 0.5, "count": )" +
-          std::to_string(tracers) + "}]";
+    ops =
+        R"([{"type": "emit", "target": "tracers", "shape": "sphere", "center": [0, 0.3, 0], "radius": 0.5, "count": )" +
+        std::to_string(tracers) + "}]";
   }
   return eddy::parseScene(R"({"version": 1, "parameters": {"time.dt": 0.01, "fluid.ambient_density": 1000,
       "grid.spacing": 0.0125, "splat.kernel_scale": 3.0},
     "emitters": [{"type": "density_ball", "center": [0, 0.55, 0], "radius": 0.25, "density_excess": 300,
-                  "spacing": )" + std::to_string(spacing) + R"(}], "operations": )" + ops + "}",
+                  "spacing": )" +
+                              std::to_string(spacing) + R"(}], "operations": )" + ops + "}",
                           "bench-drop.json");
 }
 
@@ -65,7 +67,12 @@ void BM_Splat(benchmark::State& state) {
   state.counters["points"] = double(grid.size());
   eddy::parallel::setThreadCount(0);
 }
-BENCHMARK(BM_Splat)->ArgNames({"spacing_mm", "threads"})->Args({25, 1})->Args({25, 2})->Args({14, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Splat)
+    ->ArgNames({"spacing_mm", "threads"})
+    ->Args({25, 1})
+    ->Args({25, 2})
+    ->Args({14, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

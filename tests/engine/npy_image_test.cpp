@@ -55,9 +55,7 @@ TEST(Npy, RejectsWrongDtypeAndTruncatedFiles) {
   writeNpy(path, {4}, values);
   std::filesystem::resize_file(path, std::filesystem::file_size(path) - 4);
   EXPECT_THROW(readNpy(path), InputError);
-  {
-    std::ofstream(path) << "not numpy";
-  }
+  { std::ofstream(path) << "not numpy"; }
   EXPECT_THROW(readNpy(path), InputError);
   std::filesystem::remove(path);
   EXPECT_THROW(readNpy(path), InputError);

@@ -45,8 +45,9 @@ TEST(Parallel, EmptyRangesAreNoOps) {
   int calls = 0;
   parallel::forEach(5, 5, [&](std::size_t) { ++calls; });
   EXPECT_EQ(calls, 0);
-  EXPECT_EQ(parallel::reduce(std::size_t(3), std::size_t(3), 42, [](std::size_t, std::size_t) { return 1; },
-                             [](int a, int b) { return a + b; }),
+  EXPECT_EQ(parallel::reduce(
+                std::size_t(3), std::size_t(3), 42, [](std::size_t, std::size_t) { return 1; },
+                [](int a, int b) { return a + b; }),
             42);
 }
 

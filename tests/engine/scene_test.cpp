@@ -71,7 +71,8 @@ TEST(Scene, FieldReaderChecksRangesTypesAndUnknownKeys) {
 }
 
 TEST(Scene, CameraValidation) {
-  EXPECT_THROW(readCamera(nlohmann::json::parse(R"({"eye": [0,0,0], "target": [0,0,0]})"), "c.json"), InputError);
+  EXPECT_THROW(readCamera(nlohmann::json::parse(R"({"eye": [0,0,0], "target": [0,0,0]})"), "c.json"),
+               InputError);
   EXPECT_THROW(readCamera(nlohmann::json::parse(R"({"fov_y": 500})"), "c.json"), InputError);
 }
 

@@ -59,17 +59,19 @@ TEST(Emitters, SceneErrorsNameTheEmitterField) {
     }
     return std::string();
   };
-  EXPECT_NE(err(R"([{"type": "density_ball", "center": [0,0,0], "radius": -1, "density_excess": 1, "spacing": 0.1}])")
-                .find("emitters[0].radius"),
-            std::string::npos);
+  EXPECT_NE(
+      err(R"([{"type": "density_ball", "center": [0,0,0], "radius": -1, "density_excess": 1, "spacing": 0.1}])")
+          .find("emitters[0].radius"),
+      std::string::npos);
   EXPECT_NE(err(R"([{"type": "teapot"}])").find("emitters[0].type"), std::string::npos);
   EXPECT_NE(err(R"([{"type": "vortex_ring", "center": [0,0,0], "ring_radius": 1, "core_radius": 0.1,
                      "circulation": 1, "colour": 3}])")
                 .find("emitters[0].colour"),
             std::string::npos);
-  EXPECT_NE(err(R"([{"type": "density_ball", "center": [0,0,0], "radius": 10, "density_excess": 1, "spacing": 0.001}])")
-                .find("increase spacing"),
-            std::string::npos);
+  EXPECT_NE(
+      err(R"([{"type": "density_ball", "center": [0,0,0], "radius": 10, "density_excess": 1, "spacing": 0.001}])")
+          .find("increase spacing"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -20,7 +20,8 @@ TEST(TracerAdvection, SolidRotationReturnsAfterOnePeriod) {
   std::vector<glm::vec3> start;
   for (int i = 0; i < 50; ++i) start.emplace_back(0.3f + 0.01f * float(i), -0.1f + 0.5f, 0.02f * float(i));
   const double period = 2.0 * std::numbers::pi / 2.0;
-  for (auto [scheme, steps, tol] : {std::tuple{RkScheme::Midpoint2, 400, 2e-3}, std::tuple{RkScheme::Kutta3, 100, 2e-3}}) {
+  for (auto [scheme, steps, tol] :
+       {std::tuple{RkScheme::Midpoint2, 400, 2e-3}, std::tuple{RkScheme::Kutta3, 100, 2e-3}}) {
     std::vector<glm::vec3> x = start;
     for (int n = 0; n < steps; ++n) advectInField(x, period / steps, scheme, u);
     double worst = 0.0;
@@ -46,13 +47,15 @@ TEST(TracerAdvection, Rk3ConvergesAtThirdOrder) {
 
 SceneFile tracerScene(const std::string& ops) {
   return parseScene(R"({"version": 1, "parameters": {"grid.spacing": 0.05, "time.dt": 0.01},
-                        "operations": )" + ops + "}",
+                        "operations": )" +
+                        ops + "}",
                     "ops.json");
 }
 
 TEST(ParticleOps, WindMovesTracersExactlyAndEmitRateIsHonoured) {
   World w;
-  w.load(tracerScene(R"([{"type": "emit", "target": "tracers", "shape": "box", "size": [0.2, 0.2, 0.2], "count": 100,
+  w.load(tracerScene(
+      R"([{"type": "emit", "target": "tracers", "shape": "box", "size": [0.2, 0.2, 0.2], "count": 100,
                          "rate": 250},
                         {"type": "wind", "target": "tracers", "velocity": [1.0, 0.0, -0.5]}])"));
   ASSERT_EQ(w.tracers().size(), 100u);
@@ -95,7 +98,8 @@ TEST(ParticleOps, JetShedsImpulseAtTheSlugModelRate) {
 TEST(ParticleOps, ErrorsNameTheOperationField) {
   ParticleOps ops;
   try {
-    ops.load(nlohmann::json::parse(R"([{"type": "emit"}, {"type": "wind", "target": "tracers", "velocity": [1, 2]}])"),
+    ops.load(nlohmann::json::parse(
+                 R"([{"type": "emit"}, {"type": "wind", "target": "tracers", "velocity": [1, 2]}])"),
              "s.json", 1);
     FAIL();
   } catch (const InputError& e) {

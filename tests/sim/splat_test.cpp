@@ -33,8 +33,8 @@ TEST(DensitySplat, ConservesMassOnAFittedGrid) {
 
 TEST(DensitySplat, ConservesMassWhenAFixedGridClipsTheSupport) {
   Vortons v;
-  v.add(glm::vec3(0.0f), glm::vec3(0.0f), 0.1f, 1e-3f, 3.0f);   // support sticks out of the grid
-  v.add(glm::vec3(5.0f), glm::vec3(0.0f), 0.1f, 2e-3f, 1.0f);   // entirely outside: clamped onto it
+  v.add(glm::vec3(0.0f), glm::vec3(0.0f), 0.1f, 1e-3f, 3.0f);  // support sticks out of the grid
+  v.add(glm::vec3(5.0f), glm::vec3(0.0f), 0.1f, 2e-3f, 1.0f);  // entirely outside: clamped onto it
   GridGeometry g;
   g.shape = {10, 10, 10};
   g.spacing = 0.05f;

@@ -20,7 +20,8 @@ TEST(DirectSolver, SingleVortonMatchesRosenheadMooreClosedForm) {
   DirectSolver solver;
   for (double d : {0.01, 0.05, 0.1, 0.5, 2.0}) {
     // A point at distance d along +x from the vorton: u is along +y with
-    // |u| = omega V d / (4 pi (d^2 + delta^2)^(3/2)) and du_y/dx = omega V (delta^2 - 2 d^2) / (4 pi (d^2+delta^2)^(5/2)).
+    // |u| = omega V d / (4 pi (d^2 + delta^2)^(3/2)) and du_y/dx = omega V (delta^2 - 2 d^2) / (4 pi
+    // (d^2+delta^2)^(5/2)).
     const glm::vec3 at = v.position[0] + glm::vec3(float(d), 0, 0);
     glm::vec3 u;
     glm::mat3 g;

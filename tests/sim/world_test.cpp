@@ -148,7 +148,8 @@ TEST(World, ViscousRingConservesTotalVorticityAndLosesEnstrophy) {
   }
   for (int n = 0; n < 10; ++n) w.step();
   EXPECT_LT(w.stats().diagnostics.enstrophy, 0.999 * enstrophy0);  // viscosity dissipates
-  EXPECT_LT(glm::length(w.stats().diagnostics.totalVorticity), 1e-5 * absVorticity);  // PSE exchanges, never creates
+  EXPECT_LT(glm::length(w.stats().diagnostics.totalVorticity),
+            1e-5 * absVorticity);  // PSE exchanges, never creates
   EXPECT_GT(w.profiler().currentFrameJson()["diffusion"].get<double>(), 0.0);
 }
 
