@@ -1,0 +1,553 @@
+#include "apps/eddy-demo/demo_ui.h"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <glm/common.hpp>
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include "apps/eddy/scene_render.h"
+#include "engine/error.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+constexpr std::size_t kPlotSamples = 600;   // steps kept for the plots
+constexpr std::size_t kAverageSteps = 60;   // steps averaged in the profiler panel
+constexpr float kRadiansPerPixel = 0.005f;  // orbit speed of a mouse drag
+
+enum Key : int {
+  kKeySpace = 32,
+  kKeyC = 'C',
+  kKeyF = 'F',
+  kKeyG = 'G',
+  kKeyH = 'H',
+  kKeyO = 'O',
+  kKeyP = 'P',
+  kKeyR = 'R',
+  kKeyS = 'S',
+  kKeyT = 'T',
+  kKeyV = 'V',
+  kKeyEscape = 256,
+};
+
+const char* const kViewNames[] = {"shaded", "mask", "normals", "steps"};
+const char* const kSliceNames[] = {"off", "density", "sdf"};
+const char* const kAxisNames[] = {"x", "y", "z"};
+const char* const kNormalNames[] = {"trilinear", "tricubic"};
+
+double number(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : 0.0;
+}
+
+double vectorLength(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_array() || it->size() != 3) return 0.0;
+  double s = 0.0;
+  for (const auto& c : *it) s += c.get<double>() * c.get<double>();
+  return std::sqrt(s);
+}
+
+bool pressed(int key) {
+  return ImGui::IsKeyPressed(key, false);
+}
+
+}  // namespace
+
+const std::vector<KeyBinding>& demoKeyMap() {
+  static const std::vector<KeyBinding> map = {
+      {kKeySpace, "Space", "play / pause"},
+      {kKeyS, "S", "single step (pauses)"},
+      {kKeyR, "R", "reset to the loaded state (keeps parameter edits)"},
+      {kKeyH, "H", "hide / show the panels"},
+      {kKeyV, "V", "next view: shaded, mask, normals, steps"},
+      {kKeyF, "F", "refraction on / off"},
+      {kKeyG, "G", "ground shadow on / off"},
+      {kKeyO, "O", "vorton overlay on / off"},
+      {kKeyT, "T", "tracer overlay on / off"},
+      {kKeyP, "P", "screenshot (the picture alone) to the screenshot path"},
+      {kKeyC, "C", "camera back to the scene's view"},
+      {kKeyEscape, "Esc", "quit"},
+  };
+  return map;
+}
+
+DemoUi::DemoUi(SimulationThread& sim, std::string assetDir) : sim_(sim), assetDir_(std::move(assetDir)) {
+  World::declareParameters(shown_);
+  series_ = {{"kinetic energy (J)", {}},
+             {"|linear impulse| (m^4/s)", {}},
+             {"max |omega| (1/s)", {}},
+             {"vortons", {}},
+             {"SDF time (ms)", {}}};
+}
+
+std::vector<CaptureRequest> DemoUi::takeCaptures() {
+  std::vector<CaptureRequest> out;
+  out.swap(captures_);
+  return out;
+}
+
+std::vector<std::string> DemoUi::sceneFiles() const {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(assetDir_ + "/scenes", ec))
+    if (e.path().extension() == ".json") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+void DemoUi::takeSnapshot() {
+  current_ = sim_.snapshot();
+  const Snapshot& s = *current_;
+  if (s.serial == lastSerial_) return;
+  lastSerial_ = s.serial;
+
+  if (s.sceneSerial != lastSceneSerial_) {
+    lastSceneSerial_ = s.sceneSerial;
+    try {
+      home_ = readCamera(s.scene.camera, s.scene.path);
+      orbit_ = OrbitCamera(home_);
+      moved_ = false;
+      render_ = readRenderSettings(s.scene.render, s.scene.path);
+    } catch (const std::exception& e) {
+      status_ = e.what();
+    }
+    sceneFiles_ = sceneFiles();
+    const auto it = std::find(sceneFiles_.begin(), sceneFiles_.end(), s.scene.path);
+    sceneIndex_ = it == sceneFiles_.end() ? -1 : int(it - sceneFiles_.begin());
+  }
+  // Refresh the UI's copy only once the simulation has applied every edit we sent; earlier snapshots
+  // would briefly undo a drag in progress.
+  if (s.commandsApplied == sim_.commandsQueued()) {
+    for (const auto& [name, value] : s.parameters.items()) {
+      if (!shown_.has(name)) continue;
+      try {
+        shown_.set(name, value, "demo");
+      } catch (const InputError&) {
+      }
+    }
+  }
+  if (!s.frame || s.frame == lastFrame_) return;
+  lastFrame_ = s.frame;
+  if (s.loadSerial != lastLoadSerial_) {
+    lastLoadSerial_ = s.loadSerial;
+    for (auto& series : series_) series.values.clear();
+    stageHistory_.clear();
+  }
+  const nlohmann::json& st = s.frame->stats;
+  const double values[] = {number(st, "kinetic_energy"), vectorLength(st, "linear_impulse"),
+                           number(st, "max_vorticity"), number(st, "vortons"), number(st, "sdf_ms")};
+  for (std::size_t i = 0; i < series_.size(); ++i) {
+    series_[i].values.push_back(float(values[i]));
+    if (series_[i].values.size() > kPlotSamples) series_[i].values.pop_front();
+  }
+  if (s.frame->stageNames != stageNames_) {
+    stageNames_ = s.frame->stageNames;
+    stageHistory_.clear();
+  }
+  stageHistory_.push_back(s.frame->stageMs);
+  if (stageHistory_.size() > kAverageSteps) stageHistory_.pop_front();
+}
+
+void DemoUi::frame(int width, int height) {
+  takeSnapshot();
+  handleInput(width, height);
+  updateRecording();
+  if (!panelsVisible_) return;
+  drawSimulationPanel();
+  drawParametersPanel();
+  drawRenderPanel();
+  drawProfilerPanel();
+  drawPlotsPanel();
+  drawHelpPanel();
+}
+
+void DemoUi::handleInput(int width, int height) {
+  const ImGuiIO& io = ImGui::GetIO();
+  if (!io.WantCaptureKeyboard) {
+    if (pressed(kKeySpace)) sim_.togglePlay();
+    if (pressed(kKeyS)) sim_.stepOnce();
+    if (pressed(kKeyR)) sim_.reset();
+    if (pressed(kKeyH)) panelsVisible_ = !panelsVisible_;
+    if (pressed(kKeyV)) render_.view = RenderView((int(render_.view) + 1) % 4);
+    if (pressed(kKeyF)) render_.refraction = !render_.refraction;
+    if (pressed(kKeyG)) render_.groundShadow = !render_.groundShadow;
+    if (pressed(kKeyO)) render_.showVortons = !render_.showVortons;
+    if (pressed(kKeyT)) render_.showTracers = !render_.showTracers;
+    if (pressed(kKeyP)) screenshotNow(false);
+    if (pressed(kKeyC)) {
+      orbit_ = OrbitCamera(home_);
+      moved_ = false;
+    }
+    if (pressed(kKeyEscape)) quit_ = true;
+  }
+  if (!io.WantCaptureMouse) {
+    // Drags move the scene with the mouse: the eye goes the opposite way.
+    const ImVec2 d = io.MouseDelta;
+    const bool moved = d.x != 0.0f || d.y != 0.0f;
+    const float h = float(std::max(height, 1));
+    if (ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && moved && !io.KeyShift) {
+      orbit_.orbit(-d.x * kRadiansPerPixel, d.y * kRadiansPerPixel);
+      moved_ = true;
+    }
+    if (moved && (ImGui::IsMouseDragging(ImGuiMouseButton_Right, 0.0f) ||
+                  ImGui::IsMouseDragging(ImGuiMouseButton_Middle, 0.0f) ||
+                  (io.KeyShift && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f)))) {
+      orbit_.pan(-d.x / h, d.y / h);
+      moved_ = true;
+    }
+    if (io.MouseWheel != 0.0f) {
+      orbit_.dolly(std::pow(0.9f, io.MouseWheel));
+      moved_ = true;
+    }
+  }
+  (void)width;
+}
+
+void DemoUi::screenshotNow(bool withPanels) {
+  std::string path = screenshotPath_;
+  if (screenshotCount_ > 0) {
+    // Later shots do not overwrite the first: name.png, name-1.png, name-2.png, ...
+    const std::filesystem::path p(screenshotPath_);
+    path = (p.parent_path() /
+            (p.stem().string() + "-" + std::to_string(screenshotCount_) + p.extension().string()))
+               .string();
+  }
+  ++screenshotCount_;
+  requestScreenshot(path, withPanels);
+  status_ = "screenshot: " + path;
+}
+
+void DemoUi::updateRecording() {
+  if (!recording_ || !current_->frame) return;
+  // Lockstep: capture the frame at the target step, then ask for the next recordEvery_ steps. The capture
+  // happens in this frame's render of exactly this snapshot, so no recorded step is skipped.
+  const bool caughtUp = current_->commandsApplied == sim_.commandsQueued() && !sim_.stepInFlight();
+  if (!caughtUp || current_->frame->step != recordTarget_) return;
+  char name[32];
+  std::snprintf(name, sizeof name, "/frame_%05lld.png", static_cast<long long>(recordTarget_));
+  captures_.push_back({recordDir_ + name, false});
+  ++recordCount_;
+  recordTarget_ += recordEvery_;
+  sim_.stepOnce(recordEvery_);
+}
+
+void DemoUi::startRecording(const std::string& folder, int everySteps) {
+  if (!current_ || !current_->frame) return;
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) {
+    status_ = "record: cannot create " + folder + ": " + ec.message();
+    return;
+  }
+  recordDir_ = folder;
+  recordEvery_ = std::clamp(everySteps, 1, 100000);
+  sim_.pause();
+  recording_ = true;
+  recordCount_ = 0;
+  recordTarget_ = current_->frame->step;
+}
+
+bool DemoUi::saveScene(const std::string& path, bool currentCamera) {
+  if (!current_ || !current_->frame) {
+    status_ = "save: no scene loaded";
+    return false;
+  }
+  SceneFile scene = current_->scene;
+  scene.parameters = current_->parameters;  // every declared value, so defaults changing later cannot drift
+  if (currentCamera) scene.camera = toJson(camera());
+  try {
+    const std::filesystem::path p(path);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    std::ofstream out(path);
+    out << toJson(scene).dump(2) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + path);
+  } catch (const std::exception& e) {
+    status_ = std::string("save failed: ") + e.what();
+    return false;
+  }
+  status_ = "saved " + path + " (reproduce: eddy run " + path + ")";
+  return true;
+}
+
+void DemoUi::drawSimulationPanel() {
+  ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, 0), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Simulation")) {
+    ImGui::End();
+    return;
+  }
+  const std::vector<std::string>& files = sceneFiles_;
+  const std::string preview = sceneIndex_ >= 0 && sceneIndex_ < int(files.size())
+                                  ? std::filesystem::path(files[std::size_t(sceneIndex_)]).stem().string()
+                                  : (current_->scene.path.empty() ? "(none)" : current_->scene.path);
+  if (ImGui::BeginCombo("scene", preview.c_str())) {
+    if (ImGui::IsWindowAppearing()) sceneFiles_ = sceneFiles();  // re-list the folder each time it opens
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      if (ImGui::Selectable(std::filesystem::path(files[i]).stem().string().c_str(), int(i) == sceneIndex_)) {
+        sceneIndex_ = int(i);
+        sim_.loadFile(files[i]);
+      }
+    }
+    ImGui::EndCombo();
+  }
+  ImGui::InputText("##open", &openPath_);
+  ImGui::SameLine();
+  if (ImGui::Button("Open") && !openPath_.empty()) sim_.loadFile(openPath_);
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("Load the scene file typed at the left");
+
+  const bool playing = sim_.playing();
+  if (ImGui::Button(playing ? "Pause" : "Play")) sim_.togglePlay();
+  ImGui::SameLine();
+  if (ImGui::Button("Step")) sim_.stepOnce();
+  ImGui::SameLine();
+  if (ImGui::Button("Reset")) sim_.reset();
+  ImGui::SameLine();
+  if (sim_.stepInFlight()) {
+    ImGui::TextColored(ImVec4(1.0f, 0.75f, 0.2f, 1.0f), "stepping...");
+  } else {
+    ImGui::TextDisabled(playing ? "playing" : "idle");
+  }
+
+  // dt comes from its declaration like every parameter; only its placement here is special.
+  ParameterEdit edit;
+  if (drawParameterWidget(shown_, shown_.spec("time.dt"), edit)) sim_.setParameter(edit.name, edit.value);
+  if (ImGui::DragFloat("speed", &speed_, 0.01f, 0.0f, 100.0f, speed_ == 0.0f ? "max" : "%.2fx",
+                       ImGuiSliderFlags_AlwaysClamp))
+    sim_.setSpeed(speed_);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("Simulated seconds per wall-clock second while playing; 0 = as fast as steps go");
+
+  if (const auto& f = current_->frame) {
+    ImGui::Text("step %lld   t = %.4f s   dt = %.3g s", static_cast<long long>(f->step), f->time,
+                number(f->stats, "dt"));
+    ImGui::Text("%zu vortons, %zu tracers, grid %dx%dx%d%s", f->vortonPositions.size(),
+                f->tracerPositions.size(), f->sdf.shape().nx, f->sdf.shape().ny, f->sdf.shape().nz,
+                f->hasSurface ? "" : ", no surface");
+    ImGui::Text("last step %.1f ms", f->wallMs);
+  } else {
+    ImGui::TextDisabled("no scene loaded");
+  }
+  const std::string error = sim_.lastError();
+  if (!error.empty()) {
+    ImGui::PushTextWrapPos(0.0f);
+    ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.4f, 1.0f), "%s", error.c_str());
+    ImGui::PopTextWrapPos();
+    if (ImGui::SmallButton("dismiss")) sim_.clearError();
+  }
+
+  if (ImGui::CollapsingHeader("Save, screenshot, record")) {
+    ImGui::InputText("scene file", &savePath_);
+    ImGui::Checkbox("current view as camera", &saveCurrentCamera_);
+    ImGui::SameLine();
+    if (ImGui::Button("Save scene")) saveScene(savePath_, saveCurrentCamera_);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip(
+          "The loaded scene with every current parameter value; `eddy run FILE` reproduces a run\n"
+          "from step 0 with these values (seed 1), as Reset then Play does here.");
+    ImGui::InputText("screenshot", &screenshotPath_);
+    ImGui::Checkbox("with panels", &screenshotPanels_);
+    ImGui::SameLine();
+    if (ImGui::Button("Screenshot")) screenshotNow(screenshotPanels_);
+    ImGui::InputText("record folder", &recordDir_);
+    ImGui::InputInt("every N steps", &recordEvery_);
+    recordEvery_ = std::clamp(recordEvery_, 1, 100000);
+    if (!recording_) {
+      if (ImGui::Button("Record PNG sequence")) startRecording(recordDir_, recordEvery_);
+    } else {
+      if (ImGui::Button("Stop recording")) recording_ = false;
+      ImGui::SameLine();
+      ImGui::Text("%d frames", recordCount_);
+    }
+  }
+  if (!status_.empty()) ImGui::TextWrapped("%s", status_.c_str());
+  ImGui::End();
+}
+
+void DemoUi::drawParametersPanel() {
+  ImGui::SetNextWindowPos(ImVec2(10, 290), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, std::max(160.0f, ImGui::GetIO().DisplaySize.y - 300)),
+                           ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Parameters")) {
+    parameterPanel_ = {};
+    ImGui::End();
+    return;
+  }
+  ImGui::InputTextWithHint("##filter", "filter by name", &parameterFilter_);
+  parameterPanel_ = drawParameterPanel(shown_, parameterFilter_);
+  for (const ParameterEdit& e : parameterPanel_.edits) sim_.setParameter(e.name, e.value);
+  ImGui::End();
+}
+
+void DemoUi::drawRenderPanel() {
+  ImGui::SetNextWindowPos(ImVec2(ImGui::GetIO().DisplaySize.x - 370, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, 270), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Render")) {
+    ImGui::End();
+    return;
+  }
+  int view = int(render_.view);
+  if (ImGui::Combo("view", &view, kViewNames, 4)) render_.view = RenderView(view);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip(
+        "shaded: the picture; mask: liquid coverage; normals: surface normal;\n"
+        "steps: sphere-tracing cost per pixel (blue few, red many)");
+  ImGui::Checkbox("refraction", &render_.refraction);
+  ImGui::SameLine();
+  ImGui::Checkbox("ground shadow", &render_.groundShadow);
+  if (ImGui::TreeNodeEx("debug overlays", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::Checkbox("vortons", &render_.showVortons);
+    ImGui::SameLine();
+    ImGui::Checkbox("tracers", &render_.showTracers);
+    ImGui::SameLine();
+    ImGui::Checkbox("bounds", &render_.showBounds);
+    if (render_.showVortons) {
+      ImGui::DragFloat("vorton size", &render_.vortonPointSize, 0.1f, 1.0f, 64.0f, "%.1f px",
+                       ImGuiSliderFlags_AlwaysClamp);
+      ImGui::DragFloat("|omega| max", &render_.vortonOmegaMax, 0.1f, 0.0f, 1e6f,
+                       render_.vortonOmegaMax == 0.0f ? "auto" : "%.3g 1/s", ImGuiSliderFlags_AlwaysClamp);
+    }
+    if (render_.showTracers) {
+      ImGui::DragFloat("tracer size", &render_.tracerPointSize, 0.1f, 1.0f, 64.0f, "%.1f px",
+                       ImGuiSliderFlags_AlwaysClamp);
+      ImGui::ColorEdit3("tracer colour", &render_.tracerColor.x, ImGuiColorEditFlags_Float);
+    }
+    int slice = int(render_.slice);
+    if (ImGui::Combo("slice", &slice, kSliceNames, 3)) render_.slice = SliceField(slice);
+    if (render_.slice != SliceField::Off || render_.showVelocity) {
+      ImGui::Combo("slice axis", &render_.sliceAxis, kAxisNames, 3);
+      ImGui::SliderFloat("slice position", &render_.slicePosition, 0.0f, 1.0f);
+      ImGui::DragFloatRange2("slice range", &render_.sliceMin, &render_.sliceMax, 0.01f, -1e6f, 1e6f, "%.3g");
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("Colour-map range; both 0 = automatic");
+      ImGui::Checkbox("colour bar", &render_.showColorBar);
+    }
+    ImGui::Checkbox("velocity arrows", &render_.showVelocity);
+    if (render_.showVelocity) {
+      ImGui::DragInt("arrow stride", &render_.velocityStride, 0.1f, 1, 64, "%d",
+                     ImGuiSliderFlags_AlwaysClamp);
+      ImGui::DragFloat("arrow scale", &render_.velocityScale, 0.001f, 1e-4f, 100.0f, "%.3g m per m/s",
+                       ImGuiSliderFlags_AlwaysClamp);
+    }
+    if (overlayInfo_.slice)
+      ImGui::TextDisabled("slice: %.3g .. %.3g at %.3g", overlayInfo_.sliceMin, overlayInfo_.sliceMax,
+                          overlayInfo_.slicePlane);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("liquid", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::ColorEdit3("colour", &render_.liquidColor.x, ImGuiColorEditFlags_Float);
+    render_.liquidColor = glm::max(render_.liquidColor, glm::vec3(1e-3f));
+    ImGui::DragFloat("absorption", &render_.absorption, 0.02f, 0.0f, 100.0f, "%.2f 1/m",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragFloat("refractive index", &render_.refractiveIndex, 0.005f, 1.0f, 3.0f, "%.3f",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::SliderFloat("diffuse", &render_.diffuse, 0.0f, 1.0f);
+    ImGui::DragFloat("shininess", &render_.shininess, 1.0f, 1.0f, 4096.0f, "%.0f",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("environment")) {
+    ImGui::DragFloat("ground height", &render_.groundHeight, 0.01f, -100.0f, 100.0f, "%.2f m");
+    ImGui::DragFloat("checker size", &render_.checkerSize, 0.005f, 1e-3f, 100.0f, "%.3f m",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragFloat3("sun direction", &render_.sunDirection.x, 0.01f, -1.0f, 1.0f);
+    ImGui::DragFloat("exposure", &render_.exposure, 0.01f, 0.01f, 100.0f, "%.2f",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("cost")) {
+    int normals = int(render_.normalFilter);
+    if (ImGui::Combo("normals", &normals, kNormalNames, 2)) render_.normalFilter = NormalFilter(normals);
+    ImGui::DragFloat("lipschitz", &render_.lipschitz, 0.01f, 0.0f, 100.0f,
+                     render_.lipschitz == 0.0f ? "measured" : "%.3f", ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragInt("max steps", &render_.maxSteps, 1.0f, 1, 4096, "%d", ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragInt("inside steps", &render_.maxInsideSteps, 1.0f, 1, 4096, "%d",
+                   ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragInt("shadow steps", &render_.shadowSteps, 1.0f, 1, 4096, "%d", ImGuiSliderFlags_AlwaysClamp);
+    ImGui::DragFloat("hit epsilon", &render_.hitEpsilon, 0.001f, 1e-3f, 1.0f, "%.3f cells",
+                     ImGuiSliderFlags_AlwaysClamp);
+    ImGui::TreePop();
+  }
+  ImGui::End();
+}
+
+void DemoUi::drawProfilerPanel() {
+  ImGui::SetNextWindowPos(ImVec2(ImGui::GetIO().DisplaySize.x - 370, 290), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, 230), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Profiler")) {
+    ImGui::End();
+    return;
+  }
+  const auto& f = current_->frame;
+  if (!f) {
+    ImGui::TextDisabled("no step yet");
+    ImGui::End();
+    return;
+  }
+  std::vector<double> mean(stageNames_.size(), 0.0);
+  for (const auto& row : stageHistory_)
+    for (std::size_t i = 0; i < mean.size() && i < row.size(); ++i)
+      mean[i] += row[i] / double(stageHistory_.size());
+  double scale = 1e-6;
+  for (std::size_t i = 0; i < mean.size(); ++i) scale = std::max({scale, mean[i], f->stageMs[i]});
+  ImGui::Text("step %lld: %.1f ms wall; render submit %.1f ms; UI %.0f fps", static_cast<long long>(f->step),
+              f->wallMs, renderMs_, ImGui::GetIO().Framerate);
+  ImGui::TextDisabled("bar: this step; text: this step / mean of last %zu", stageHistory_.size());
+  if (ImGui::BeginTable("stages", 2, ImGuiTableFlags_SizingStretchProp)) {
+    for (std::size_t i = 0; i < stageNames_.size(); ++i) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(stageNames_[i].c_str());
+      ImGui::TableNextColumn();
+      char text[64];
+      std::snprintf(text, sizeof text, "%.2f / %.2f ms", f->stageMs[i], mean[i]);
+      ImGui::ProgressBar(float(f->stageMs[i] / scale), ImVec2(-1.0f, 0.0f), text);
+    }
+    ImGui::EndTable();
+  }
+  ImGui::End();
+}
+
+void DemoUi::drawPlotsPanel() {
+  ImGui::SetNextWindowPos(ImVec2(ImGui::GetIO().DisplaySize.x - 370, 530), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, std::max(120.0f, ImGui::GetIO().DisplaySize.y - 540)),
+                           ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Plots")) {
+    ImGui::End();
+    return;
+  }
+  for (const Series& s : series_) {
+    std::vector<float> v(s.values.begin(), s.values.end());
+    char overlay[64];
+    std::snprintf(overlay, sizeof overlay, "%.4g", v.empty() ? 0.0 : double(v.back()));
+    ImGui::TextUnformatted(s.label);
+    ImGui::PlotLines((std::string("##") + s.label).c_str(), v.data(), int(v.size()), 0, overlay, FLT_MAX,
+                     FLT_MAX, ImVec2(-1.0f, 36.0f));
+  }
+  ImGui::End();
+}
+
+void DemoUi::drawHelpPanel() {
+  ImGui::SetNextWindowPos(ImVec2(380, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowCollapsed(true, ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Help")) {
+    ImGui::End();
+    return;
+  }
+  ImGui::TextUnformatted("Keys (when no text field has focus):");
+  for (const KeyBinding& k : demoKeyMap()) ImGui::BulletText("%-6s %s", k.name, k.action);
+  ImGui::TextUnformatted("Mouse over the picture:");
+  ImGui::BulletText("left drag: orbit around the target");
+  ImGui::BulletText("right or middle drag, Shift+left drag: pan");
+  ImGui::BulletText("wheel: dolly in / out");
+  ImGui::End();
+}
+
+}  // namespace eddy

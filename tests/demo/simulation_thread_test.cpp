@@ -1,0 +1,164 @@
+// SimulationThread: commands apply in order between steps; snapshots are internally consistent while the
+// thread plays and the UI side reads and edits concurrently (run under ThreadSanitizer too).
+#include "apps/eddy-demo/simulation_thread.h"
+
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tests/demo/test_support.h"
+
+namespace eddy {
+namespace {
+
+TEST(SimulationThread, PublishesTheLoadedStateAsStepZero) {
+  SimulationThread sim(2);
+  EXPECT_EQ(sim.snapshot()->frame, nullptr);
+  sim.load(test::smallScene());
+  sim.waitIdle();
+  const auto s = sim.snapshot();
+  ASSERT_NE(s->frame, nullptr);
+  EXPECT_EQ(s->frame->step, 0);
+  EXPECT_GT(s->frame->vortonPositions.size(), 100u);
+  EXPECT_EQ(s->scene.name, "small-drop");
+  EXPECT_EQ(s->commandsApplied, sim.commandsQueued());
+  EXPECT_FALSE(sim.stepInFlight());
+}
+
+TEST(SimulationThread, QueuedEditsApplyBetweenStepsInOrder) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.setParameter("time.dt", 0.004);
+  sim.stepOnce();
+  sim.setParameter("time.dt", 0.003);
+  sim.stepOnce();
+  sim.waitIdle();
+  const auto s = sim.snapshot();
+  ASSERT_NE(s->frame, nullptr);
+  EXPECT_EQ(s->frame->step, 2);
+  // The first step ran with 0.004, the second with 0.003: edits queued between step requests land between
+  // them.
+  EXPECT_NEAR(s->frame->time, 0.007, 1e-12);
+  EXPECT_DOUBLE_EQ(s->frame->stats["dt"].get<double>(), 0.003);
+  EXPECT_DOUBLE_EQ(s->frame->stepParameters["time.dt"].get<double>(), 0.003);
+  EXPECT_DOUBLE_EQ(s->parameters["time.dt"].get<double>(), 0.003);
+}
+
+TEST(SimulationThread, ParameterEditWithoutStepIsPublished) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.waitIdle();
+  const auto before = sim.snapshot();
+  sim.setParameter("vorticity.baroclinic", 2.5);
+  sim.waitIdle();
+  const auto after = sim.snapshot();
+  EXPECT_GT(after->serial, before->serial);
+  EXPECT_EQ(after->frame, before->frame);  // no step: the heavy frame is shared, not copied again
+  EXPECT_DOUBLE_EQ(after->parameters["vorticity.baroclinic"].get<double>(), 2.5);
+}
+
+TEST(SimulationThread, BadValueIsReportedAndPauses) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.setParameter("time.dt", 5.0);  // out of the declared range
+  sim.waitIdle();
+  EXPECT_NE(sim.lastError().find("time.dt"), std::string::npos) << sim.lastError();
+  sim.clearError();
+  sim.stepOnce();
+  sim.waitIdle();
+  EXPECT_EQ(sim.snapshot()->frame->step, 1);
+  EXPECT_DOUBLE_EQ(sim.snapshot()->frame->stats["dt"].get<double>(), 0.01);
+}
+
+TEST(SimulationThread, FailedLoadGoesBackToThePreviousScene) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.stepOnce(2);
+  // Valid JSON whose emitter is rejected inside World::load, after the parameters were already replaced.
+  sim.load(parseScene(R"({"version": 1, "parameters": {"time.dt": 0.002},
+                          "emitters": [{"type": "density_ball", "center": [0, 0, 0]}]})",
+                      "broken.json"));
+  sim.waitIdle();
+  EXPECT_FALSE(sim.lastError().empty());
+  const auto s = sim.snapshot();
+  EXPECT_EQ(s->scene.name, "small-drop");
+  EXPECT_EQ(s->frame->step, 0);
+  EXPECT_DOUBLE_EQ(s->parameters["time.dt"].get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(s->parameters["grid.spacing"].get<double>(), 0.04);
+  EXPECT_EQ(s->frame->stats["vortons"].get<std::size_t>(), s->frame->vortonPositions.size());
+}
+
+TEST(SimulationThread, ResetKeepsEditsAndRestartsAtStepZero) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.stepOnce(3);
+  sim.setParameter("time.dt", 0.005);
+  sim.reset();
+  sim.waitIdle();
+  const auto s = sim.snapshot();
+  EXPECT_EQ(s->frame->step, 0);
+  EXPECT_DOUBLE_EQ(s->parameters["time.dt"].get<double>(), 0.005);
+}
+
+TEST(SimulationThread, SnapshotsStayConsistentWhilePlaying) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.play();
+  std::uint64_t lastSerial = 0;
+  std::int64_t lastStep = -1;
+  int frames = 0, edits = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (frames < 12 && std::chrono::steady_clock::now() < deadline) {
+    const auto s = sim.snapshot();
+    EXPECT_GE(s->serial, lastSerial);
+    lastSerial = s->serial;
+    if (s->frame && s->frame->step != lastStep) {
+      const SimulationFrame& f = *s->frame;
+      EXPECT_GT(f.step, lastStep);
+      lastStep = f.step;
+      ++frames;
+      // Every part of a frame comes from the same step.
+      EXPECT_EQ(f.stats["step"].get<std::int64_t>(), f.step);
+      EXPECT_EQ(f.stats["vortons"].get<std::size_t>(), f.vortonPositions.size());
+      EXPECT_EQ(f.vortonVorticity.size(), f.vortonPositions.size());
+      EXPECT_EQ(f.stats["grid"][0].get<int>(), f.sdf.shape().nx);
+      EXPECT_EQ(f.stats["grid"][2].get<int>(), f.sdf.shape().nz);
+      EXPECT_EQ(f.stageMs.size(), f.stageNames.size());
+      // dt can only be capped below the value the step ran with, never exceed it.
+      EXPECT_LE(f.stats["dt"].get<double>(), f.stepParameters["time.dt"].get<double>() * (1 + 1e-12));
+      EXPECT_TRUE(f.view().sdf == &f.sdf);
+      // Edit concurrently with the running steps: each lands between two of them.
+      sim.setParameter("time.dt", (++edits % 2) ? 0.004 : 0.006);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_GE(frames, 12);
+  sim.pause();
+  sim.waitIdle();
+  EXPECT_FALSE(sim.playing());
+  EXPECT_TRUE(sim.lastError().empty()) << sim.lastError();
+}
+
+TEST(SimulationThread, SpeedThrottlesPlayback) {
+  SimulationThread sim(2);
+  sim.load(test::smallScene());
+  sim.setSpeed(0.02);  // 0.02 simulated s per wall s: one 0.01 s step every 0.5 s
+  sim.play();
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  sim.pause();
+  sim.waitIdle();
+  EXPECT_LE(sim.snapshot()->frame->step, 3);
+}
+
+TEST(SimulationThread, DestroysWhilePlaying) {
+  auto sim = std::make_unique<SimulationThread>(2);
+  sim->load(test::smallScene());
+  sim->play();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  sim.reset();  // joins after the step in flight
+  SUCCEED();
+}
+
+}  // namespace
+}  // namespace eddy
