@@ -8,6 +8,11 @@
 #include "apps/eddy/commands.h"
 #include "engine/error.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+// Sanitizer builds: libOSMesa keeps ~600 bytes from OSMesaMakeCurrent until exit; that is Mesa's, not ours.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+#endif
+
 namespace {
 
 constexpr const char* kHelp = R"(usage: eddy COMMAND [options]
