@@ -10,7 +10,9 @@
 
 #if defined(__SANITIZE_ADDRESS__)
 // Sanitizer builds: libOSMesa keeps ~600 bytes from OSMesaMakeCurrent until exit; that is Mesa's, not ours.
-extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libOSMesa.so\n";
+}
 #endif
 
 namespace {
