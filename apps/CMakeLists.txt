@@ -1,6 +1,7 @@
 add_library(eddy_cli STATIC
   eddy/cli.cpp
   eddy/scene_render.cpp
+  eddy/scene_options.cpp
   eddy/command_run.cpp
   eddy/command_render.cpp
   eddy/command_sdf.cpp

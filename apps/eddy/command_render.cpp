@@ -4,6 +4,7 @@
 
 #include "apps/eddy/cli.h"
 #include "apps/eddy/commands.h"
+#include "apps/eddy/scene_options.h"
 #include "apps/eddy/scene_render.h"
 #include "engine/error.h"
 #include "engine/image.h"
@@ -34,10 +35,9 @@ options:
 
 int runRenderCommand(const std::vector<std::string>& argv) {
   cli::Args a(argv);
-  std::string scenePath, out, view;
-  long long step = 0, seed = 1;
-  int threads = 0, width = 0, height = 0;
-  std::vector<std::string> sets;
+  SceneOptions o;
+  std::string out, view;
+  long long step = 0;
   while (!a.done()) {
     const std::string arg = a.next();
     if (arg == "--help" || arg == "-h") {
@@ -47,38 +47,20 @@ int runRenderCommand(const std::vector<std::string>& argv) {
       step = a.integer(arg, 0, 10'000'000);
     } else if (arg == "--out") {
       out = a.value(arg);
-    } else if (arg == "--width") {
-      width = int(a.integer(arg, 1, 16384));
-    } else if (arg == "--height") {
-      height = int(a.integer(arg, 1, 16384));
     } else if (arg == "--view") {
       view = a.value(arg);
-    } else if (arg == "--set") {
-      sets.push_back(a.value(arg));
-    } else if (arg == "--threads") {
-      threads = int(a.integer(arg, 0, 1024));
-    } else if (arg == "--seed") {
-      seed = a.integer(arg, 0, (1LL << 62));
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw InputError(describe("", arg, "unknown option for 'eddy render' (see eddy render --help)"));
-    } else if (scenePath.empty()) {
-      scenePath = arg;
     } else {
-      throw InputError(describe("", arg, "unexpected argument: eddy render takes one scene file"));
+      parseSceneOption(a, arg, o, "render");
     }
   }
-  if (scenePath.empty()) throw InputError("eddy render: missing SCENE.json (see eddy render --help)");
-  if (out.empty()) throw InputError(describe("", "--out", "is required: the PNG file to write"));
-
-  cli::applyThreads(threads);
-  const SceneFile scene = loadSceneFile(scenePath);
-  const Camera camera = readCamera(scene.camera, scene.path);
-  RenderSettings render = readRenderSettings(scene.render, scene.path);
-  if (width) render.width = width;
-  if (height) render.height = height;
-  if (!view.empty()) render.view = parseRenderView(view, "--view");
+  if (out.empty() && !o.scenePath.empty()) {
+    throw InputError(describe("", "--out", "is required: the PNG file to write"));
+  }
   World world;
-  world.load(scene, std::uint64_t(seed), sets);
+  LoadedScene loaded = loadScene(o, world, "render");
+  const Camera& camera = loaded.camera;
+  RenderSettings& render = loaded.render;
+  if (!view.empty()) render.view = parseRenderView(view, "--view");
   for (long long n = 0; n < step; ++n) world.step();
   std::unique_ptr<OffscreenRenderer> renderer;
   try {

@@ -10,7 +10,7 @@
 
 #include "apps/eddy/cli.h"
 #include "apps/eddy/commands.h"
-#include "apps/eddy/scene_render.h"
+#include "apps/eddy/scene_options.h"
 #include "engine/error.h"
 #include "engine/image.h"
 #include "engine/parallel.h"
@@ -69,11 +69,10 @@ void printParameters() {
 
 int runRunCommand(const std::vector<std::string>& argv) {
   cli::Args a(argv);
-  std::string scenePath, outDir;
-  long long steps = 120, framesEvery = 1, seed = 1;
-  int threads = 0, width = 0, height = 0;
+  SceneOptions o;
+  std::string outDir;
+  long long steps = 120, framesEvery = 1;
   bool quiet = false;
-  std::vector<std::string> sets;
   while (!a.done()) {
     const std::string arg = a.next();
     if (arg == "--help" || arg == "-h") {
@@ -88,36 +87,18 @@ int runRunCommand(const std::vector<std::string>& argv) {
       outDir = a.value(arg);
     } else if (arg == "--frames-every") {
       framesEvery = a.integer(arg, 0, 10'000'000);
-    } else if (arg == "--set") {
-      sets.push_back(a.value(arg));
-    } else if (arg == "--threads") {
-      threads = int(a.integer(arg, 0, 1024));
-    } else if (arg == "--seed") {
-      seed = a.integer(arg, 0, (1LL << 62));
-    } else if (arg == "--width") {
-      width = int(a.integer(arg, 1, 16384));
-    } else if (arg == "--height") {
-      height = int(a.integer(arg, 1, 16384));
     } else if (arg == "--quiet") {
       quiet = true;
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw InputError(describe("", arg, "unknown option for 'eddy run' (see eddy run --help)"));
-    } else if (scenePath.empty()) {
-      scenePath = arg;
     } else {
-      throw InputError(describe("", arg, "unexpected argument: eddy run takes one scene file"));
+      parseSceneOption(a, arg, o, "run");
     }
   }
-  if (scenePath.empty()) throw InputError("eddy run: missing SCENE.json (see eddy run --help)");
-
-  cli::applyThreads(threads);
-  const SceneFile scene = loadSceneFile(scenePath);
-  const Camera camera = readCamera(scene.camera, scene.path);
-  RenderSettings render = readRenderSettings(scene.render, scene.path);
-  if (width) render.width = width;
-  if (height) render.height = height;
   World world;
-  world.load(scene, std::uint64_t(seed), sets);
+  const LoadedScene loaded = loadScene(o, world, "run");
+  const SceneFile& scene = loaded.scene;
+  const Camera& camera = loaded.camera;
+  const RenderSettings& render = loaded.render;
+  const long long seed = o.seed;
 
   if (outDir.empty()) outDir = "out/" + sceneName(scene);
   std::error_code ec;

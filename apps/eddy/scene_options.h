@@ -1,0 +1,39 @@
+// The options that eddy run and eddy render share (scene file, --set, --threads, --seed, --width, --height),
+// parsed in one place, and the loading they share: scene file -> World, camera and render settings.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "apps/eddy/cli.h"
+#include "engine/frame_view.h"
+#include "engine/scene.h"
+#include "render/render_settings.h"
+
+namespace eddy {
+
+class World;
+
+struct SceneOptions {
+  std::string scenePath;
+  std::vector<std::string> sets;  // --set key=value, in order
+  int threads = 0;
+  long long seed = 1;
+  int width = 0, height = 0;  // 0: the scene's render size
+};
+
+// Consumes `arg` (and its value) when it is a shared option or the scene path; returns false for anything
+// else that is not an option. Throws InputError for an unknown option, naming `command`.
+void parseSceneOption(cli::Args& a, const std::string& arg, SceneOptions& o, const std::string& command);
+
+struct LoadedScene {
+  SceneFile scene;
+  Camera camera;
+  RenderSettings render;
+};
+
+// Checks a scene path was given, applies the thread count, reads the scene, its camera and render settings
+// (with --width/--height applied) and loads the World. Throws InputError naming the file and field.
+LoadedScene loadScene(const SceneOptions& o, World& world, const std::string& command);
+
+}  // namespace eddy
