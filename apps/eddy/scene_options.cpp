@@ -29,7 +29,7 @@ void parseSceneOption(cli::Args& a, const std::string& arg, SceneOptions& o, con
 
 LoadedScene loadScene(const SceneOptions& o, World& world, const std::string& command) {
   if (o.scenePath.empty()) {
-    throw InputError("eddy " + command + ": missing SCENE.json (see eddy " + command + " --help)");
+    throw InputError("missing SCENE.json (see eddy " + command + " --help)");
   }
   cli::applyThreads(o.threads);
   LoadedScene l;
