@@ -15,6 +15,7 @@
 #include "engine/parallel.h"
 #include "sim/velocity/direct_solver.h"
 #include "sim/velocity/treecode_solver.h"
+#include "tests/support/vorton_fields.h"
 
 namespace {
 
@@ -23,18 +24,8 @@ using namespace eddy;
 const Vortons& blob(int n) {
   static std::map<int, Vortons> cache;
   auto it = cache.find(n);
-  if (it != cache.end()) return it->second;
-  std::mt19937 rng(42);
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  Vortons v;
-  const float radius = 0.5f, h = radius * std::cbrt(4.18879f / float(n));
-  for (int i = 0; i < n; ++i) {
-    glm::vec3 x;
-    do x = glm::vec3(g(rng), g(rng), g(rng)) * 0.4f * radius;
-    while (glm::length(x) > radius);
-    v.add(x, glm::vec3(g(rng), g(rng), g(rng)), 1.5f * h, h * h * h);
-  }
-  return cache.emplace(n, std::move(v)).first->second;
+  if (it == cache.end()) it = cache.emplace(n, eddy::testing::randomVortonBlob(n, 42)).first;
+  return it->second;
 }
 
 VelocityOptions options(CoreKind core, float theta = VelocityOptions{}.theta) {

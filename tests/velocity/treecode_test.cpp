@@ -11,23 +11,14 @@
 #include "sim/emitters.h"
 #include "sim/velocity/direct_solver.h"
 #include "sim/velocity/treecode_solver.h"
+#include "tests/support/vorton_fields.h"
 
 namespace eddy {
 namespace {
 
-// A ball of vortons with random vorticity: spacing h, core radius 1.5 h (overlapping blobs, as the sim uses).
+// A ball of vortons with random vorticity, off the origin so the tree's cells do not align with it.
 Vortons randomBlob(int n, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  Vortons v;
-  const float radius = 0.5f, h = radius * std::cbrt(4.18879f / float(n));
-  for (int i = 0; i < n; ++i) {
-    glm::vec3 x;
-    do x = glm::vec3(g(rng), g(rng), g(rng)) * 0.4f * radius;
-    while (glm::length(x) > radius);
-    v.add(x + glm::vec3(0.3f, -0.1f, 0.2f), glm::vec3(g(rng), g(rng), g(rng)), 1.5f * h, h * h * h);
-  }
-  return v;
+  return testing::randomVortonBlob(n, seed, glm::vec3(0.3f, -0.1f, 0.2f));
 }
 
 Vortons ring(int n) {
