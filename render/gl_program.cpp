@@ -65,4 +65,15 @@ std::string afterVersionLine(const std::string& source, const std::string& inser
   return source.substr(0, afterVersion) + insert + source.substr(afterVersion);
 }
 
+void uploadR32F3D(unsigned texture, const GridShape& shape, const float* data, GridShape& allocated) {
+  glBindTexture(GL_TEXTURE_3D, texture);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  if (shape == allocated) {
+    glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, shape.nx, shape.ny, shape.nz, GL_RED, GL_FLOAT, data);
+  } else {
+    glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, shape.nx, shape.ny, shape.nz, 0, GL_RED, GL_FLOAT, data);
+    allocated = shape;
+  }
+}
+
 }  // namespace eddy

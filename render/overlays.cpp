@@ -216,15 +216,7 @@ void Overlays::upload(const FrameView& frame, const RenderSettings& s) {
     info_.slice = true;
     info_.sliceMin = lo, info_.sliceMax = hi;
     info_.slicePlane = slicePlane(sliceGeometry_, axis, s.slicePosition);
-    const GridShape& sh = sliceGeometry_.shape;
-    glBindTexture(GL_TEXTURE_3D, sliceTexture_);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    if (sh == sliceShape_) {
-      glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, sh.nx, sh.ny, sh.nz, GL_RED, GL_FLOAT, field->data());
-    } else {
-      glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, sh.nx, sh.ny, sh.nz, 0, GL_RED, GL_FLOAT, field->data());
-      sliceShape_ = sh;
-    }
+    uploadR32F3D(sliceTexture_, sliceGeometry_.shape, field->data(), sliceShape_);
     hasSlice_ = true;
   }
 }

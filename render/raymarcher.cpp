@@ -208,16 +208,7 @@ void Raymarcher::uploadSdf(const FrameView& frame) {
   if (!hasSurface_) return;
   activeMin_ = geometry_.position(lo.x, lo.y, lo.z);
   activeMax_ = geometry_.position(hi.x, hi.y, hi.z);
-  const GridShape& s = geometry_.shape;
-  glBindTexture(GL_TEXTURE_3D, texture_);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  // x fastest, then y, then z is exactly GL's width/height/depth order: no reshuffle.
-  if (s == textureShape_) {
-    glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, s.nx, s.ny, s.nz, GL_RED, GL_FLOAT, grid->data());
-  } else {
-    glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, s.nx, s.ny, s.nz, 0, GL_RED, GL_FLOAT, grid->data());
-    textureShape_ = s;
-  }
+  uploadR32F3D(texture_, geometry_.shape, grid->data(), textureShape_);
   bool beyondClamp = false;
   measuredLipschitz_ = lipschitzBound(
       *grid, lo, hi, frame.sdfMaxDistance > 0.0f ? frame.sdfMaxDistance : 3.4e38f, beyondClamp);
