@@ -168,7 +168,11 @@ TEST(World, RemeshingKeepsImpulseAndMass) {
   const Diagnostics& b = remeshed.stats().diagnostics;
   EXPECT_NEAR(b.mass, a.mass, 1e-4 * a.mass);
   EXPECT_NEAR(b.linearImpulse.y, a.linearImpulse.y, 1e-3 * std::abs(a.linearImpulse.y));
-  EXPECT_NEAR(b.totalVorticity.x, a.totalVorticity.x, 1e-3 * glm::length(a.linearImpulse));
+  double absVorticity = 0.0;  // the scale of total-vorticity errors: sum |omega| V
+  for (std::size_t i = 0; i < plain.vortons().size(); ++i) {
+    absVorticity += glm::length(plain.vortons().vorticity[i]) * plain.vortons().volume[i];
+  }
+  EXPECT_LT(glm::length(b.totalVorticity - a.totalVorticity), 1e-4 * absVorticity);
 }
 
 }  // namespace
