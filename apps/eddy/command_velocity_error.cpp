@@ -26,9 +26,9 @@ solver_ms, direct_ms, direct_ms_all, threads (errors are relative to the RMS of 
 
 options:
   --solver NAME   the solver under test: SOLVERS (default treecode)
-  --theta T       treecode opening angle, (0, 1.5] (default: the solver's default)
+  --theta T       treecode opening ratio, (0, 0.9] (default 0.5)
   --core NAME     regularized core: CORES (default rosenhead_moore)
-  --leaf-size N   treecode leaf size, [1, 4096] (default 16)
+  --leaf-size N   treecode leaf size, [1, 4096] (default 128)
   --sample N      direct-sum targets (every k-th vorton), [1, 1e7] (default 2000)
   --threads T     worker threads, [0, 1024]; 0 = all cores (default 0)
   --help          this text
@@ -66,8 +66,8 @@ int runVelocityErrorCommand(const std::vector<std::string>& argv) {
       if (std::find(names.begin(), names.end(), solverName) == names.end())
         throw InputError(describe("", arg, "unknown solver '" + solverName + "'; known: " + joined(names)));
     } else if (arg == "--theta") {
-      const double t = a.number(arg, 0.0, 1.5);
-      if (!(t > 0.0)) throw InputError(describe("", arg, "must be in (0, 1.5]"));
+      const double t = a.number(arg, 0.0, 0.9);
+      if (!(t > 0.0)) throw InputError(describe("", arg, "must be in (0, 0.9]"));
       options.theta = float(t);
     } else if (arg == "--core") {
       try {

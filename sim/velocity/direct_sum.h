@@ -68,9 +68,9 @@ EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, 
   const float* __restrict pc = p.c;
   const std::size_t n = p.n;
   float ux = 0, uy = 0, uz = 0;
-  float gxx = 0, gxy = 0, gxz = 0, gyx = 0, gyy = 0, gyz = 0, gzx = 0, gzy = 0,
-        gzz = 0;  // g<a><b> = du_a/dx_b
-#pragma omp simd reduction(+ : ux, uy, uz, gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz)
+  float gxx = 0, gxy = 0, gxz = 0, gyx = 0, gyy = 0, gyz = 0, gzx = 0, gzy = 0;  // g<a><b> = du_a/dx_b
+  float ax_ = 0, ay_ = 0, az_ = 0;  // sum s K: the (s x e_b) K part of every column, added once at the end
+#pragma omp simd reduction(+ : ux, uy, uz, gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, ax_, ay_, az_)
   for (std::size_t j = 0; j < n; ++j) {
     const float rx = ax - px[j], ry = ay - py[j], rz = az - pz[j];
     const CoreValue kl = coreKL<Core>(rx * rx + ry * ry + rz * rz, pc[j]);
@@ -80,18 +80,29 @@ EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, 
     ux += cx * k;
     uy += cy * k;
     uz += cz * k;
+    ax_ += sx * k;
+    ay_ += sy * k;
+    az_ += sz * k;
     const float lx = rx * l, ly = ry * l, lz = rz * l;
-    // s x e_x = (0, sz, -sy), s x e_y = (-sz, 0, sx), s x e_z = (sy, -sx, 0)
     gxx += cx * lx;
-    gyx += sz * k + cy * lx;
-    gzx += cz * lx - sy * k;
-    gxy += cx * ly - sz * k;
+    gyx += cy * lx;
+    gzx += cz * lx;
+    gxy += cx * ly;
     gyy += cy * ly;
-    gzy += sx * k + cz * ly;
-    gxz += sy * k + cx * lz;
-    gyz += cy * lz - sx * k;
-    gzz += cz * lz;
+    gzy += cz * ly;
+    gxz += cx * lz;
+    gyz += cy * lz;
   }
+  // (s x r) r_b L summed above; s x e_x = (0, sz, -sy), s x e_y = (-sz, 0, sx), s x e_z = (sy, -sx, 0) times
+  // K from the sums of s K. Every pair's field is divergence-free (div (K s x r) = K' r.(s x r) / |r| = 0), so
+  // the trace is zero and du_z/dz = -(du_x/dx + du_y/dy).
+  gyx += az_;
+  gzx -= ay_;
+  gxy -= az_;
+  gzy += ax_;
+  gxz += ay_;
+  gyz -= ax_;
+  const float gzz = -(gxx + gyy);
   g = glm::mat3(glm::vec3(gxx, gyx, gzx), glm::vec3(gxy, gyy, gzy), glm::vec3(gxz, gyz, gzz));
   return {ux, uy, uz};
 }

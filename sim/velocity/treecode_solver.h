@@ -1,23 +1,35 @@
-// Barnes-Hut treecode for the Biot-Savart velocity and its gradient, O(N log N) per call.
+// Fast-multipole treecode for the Biot-Savart velocity and its gradient: O(N) translations plus a direct
+// near field, rebuilt every call.
 //
-// Each call rebuilds an octree over the sources (Morton-ordered, split until a cell holds at most
-// options().leafSize vortons) and gives every cell multipole moments about its |strength|-weighted centroid
-// c, with s_j = x_j - c and alpha_j = omega_j V_j:  monopole  M = sum alpha_j,  dipole  D = sum alpha_j (x)
-// s_j, quadrupole  Q = sum alpha_j (x) s_j (x) s_j. Targets are taken in Morton order in blocks of 64; for a
-// block a cell whose vortons lie within radius r of c is used whole when 2 r < theta * d (d: distance from c
-// to the block's bounding box; options().theta), otherwise it is opened, down to leaves summed directly with
-// the selected core. The far field is the curl of the vector potential's expansion to the quadrupole, and its
-// gradient, vectorized over cells:
-//   Rosenhead-Moore: the expansion of the regularized Green's function 1/sqrt(|x-y|^2 + delta^2) itself (the
-//     cell's |strength|-weighted mean delta^2), so the far field keeps the core's slow 1/r^2 convergence;
-//   Gaussian: the singular law, used only where the nearest vortons are >= 5 delta_max away (error < 2e-5).
-// Accuracy (measured, see docs/benchmarks-velocity.md): relative RMS velocity error against `direct`
-// ~theta^3; the default theta = 0.4 gives a few 1e-4. Deterministic: every target's sum has a fixed order
-// given by the tree, so 1 and N threads give bitwise identical results. Inputs in SI units as Vortons;
-// outputs m/s, 1/s.
+// Method. The velocity is the curl of the vector potential psi(x) = sum_j s_j G(x - y_j), s_j = omega_j V_j /
+// (4 pi), with G the core's Green's function: Rosenhead-Moore G = (|d|^2 + delta^2)^(-1/2) exactly, so its
+// far field keeps the core's slow 1/r^2 convergence (each cell uses its |s|-weighted mean delta^2); Gaussian:
+// the singular 1/|d|, used only where every vorton of the cell is >= 5 delta_max away (kernel = 1/r^3 to
+// 2e-5).
+//  - Sources and targets each get an octree (Morton order, split until a cell holds at most
+//    options().leafSize points; when the targets are the sources one tree serves both).
+//  - Every source cell carries Cartesian multipole moments of psi about its |s|-weighted centroid to total
+//    order P (kOrder); every target cell a Cartesian Taylor (local) expansion of psi about its box centre to
+//    order P. Moments: leaves directly, parents by shifting their children's (M2M), in double.
+//  - A dual-tree traversal, top down over the target tree, pairs target cell A with source cell B: when
+//    rho_A + r_B < theta |z_A - c_B| (rho, r: radii of the spheres about the centres that hold the cells'
+//    points; options().theta), B's moments are translated into A's local expansion (M2L); otherwise the
+//    larger cell is split, and leaf pairs (or a small B against a leaf A) are summed directly with the
+//    selected core. Local expansions are shifted down to children (L2L) and evaluated at the targets (L2P):
+//    u = curl psi, the gradient its derivative.
+//  - M2L derivatives of G come from the recurrence D^(m)_(n+e_i) = d_i D^(m+1)_n + n_i D^(m+1)_(n-e_i) on the
+//    pair's direction scaled to |d|^2 + e^2 = 1 (so no power of the distance overflows float), in SIMD
+//    batches of 8 source cells; all expansions live in coordinates scaled by the source box.
+// Accuracy (measured, docs/benchmarks-velocity.md): relative RMS velocity error against `direct` falls as
+// theta^(P) or faster; the default (P = 5, theta = 0.5) gives about 1e-4 on a white-noise blob and smooth
+// fields. Deterministic: every sum has a fixed order given by the trees (the traversal of each target cell
+// is sequential; SIMD lanes are reduced in a fixed order), so 1 and N threads give bitwise identical results.
+// Inputs in SI units as Vortons; outputs m/s and 1/s.
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "sim/velocity/kernels.h"
@@ -27,38 +39,50 @@ namespace eddy {
 
 // What the last call did (for benchmarks and the velocity-error diagnostic).
 struct TreecodeStats {
-  double buildMs = 0, evaluateMs = 0;
-  std::size_t nodes = 0, leaves = 0, depth = 0;
-  double nearPerTarget = 0, farPerTarget = 0;  // mean vortons summed directly / cells used whole per target
+  double buildMs = 0, evaluateMs = 0;  // source tree + moments; target tree, traversal, translations, sums
+  std::size_t nodes = 0, leaves = 0, depth = 0;  // of the source tree
+  double nearPerTarget = 0;                      // mean vortons summed directly per target
+  double farPerTarget = 0;  // mean M2L translations per target leaf, counted along its path from the root
 };
 
 class TreecodeSolver final : public VelocitySolver {
  public:
+  TreecodeSolver();
+  ~TreecodeSolver() override;
   const char* name() const override { return "treecode"; }
   void computeVelocity(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
                        std::span<glm::mat3> gradient = {}) override;
   const TreecodeStats& stats() const { return stats_; }
 
-  // Number of floats per cell in the far-field table (position, regularization, moments, derived terms).
-  static constexpr int kCellFields = 40;
+  static constexpr int kOrder = 6;  // total order P of the multipole and local expansions of psi
 
- private:
   struct Node {
     std::uint32_t begin, end;  // range in Morton order
     std::uint32_t firstChild;  // children are contiguous; childCount == 0 for a leaf
+    std::uint32_t parent;
     std::uint8_t childCount, level;
   };
-  void build(const Vortons& sources);
-  void order(std::span<const glm::vec3> points, std::vector<std::uint32_t>& perm);
+  struct Tree {
+    std::vector<std::uint64_t> codes;  // sorted Morton codes
+    std::vector<std::uint32_t> perm;   // Morton rank -> point index
+    std::vector<Node> nodes;           // breadth first; nodes[0] is the root
+    std::vector<std::uint32_t> levelStart;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;  // scratch of the sort
+    std::vector<float>
+        box;  // per node, scaled: centre (3), radius about it holding its points, half extents (3), pad
+  };
 
-  kernels::SourceBuffers packed_;     // sources in Morton order, in the direct loops' layout
-  std::vector<std::uint32_t> perm_;   // Morton rank -> source index
-  std::vector<std::uint32_t> tperm_;  // Morton rank -> target index (when targets are not the sources)
-  std::vector<std::uint64_t> codes_;  // sorted Morton codes of the sources
-  std::vector<Node> nodes_;           // breadth first; nodes_[0] is the root
-  std::vector<std::uint32_t> levelStart_;
-  std::vector<float> cells_;              // kCellFields floats per node (far-field table)
-  std::vector<float> radius_, deltaMax_;  // per node: bound on |x_j - c|, largest core radius
+ private:
+  void buildSources(const Vortons& sources, std::span<const glm::vec3> at);
+
+  kernels::SourceBuffers packed_;  // sources in Morton order, in the direct loops' layout
+  Tree src_, tgt_;
+  glm::vec3 origin_{0.0f};
+  float scale_ = 1.0f;          // expansions use (x - origin_) * scale_
+  std::vector<float> moments_;  // per source node: 3 x S, (-1)^|m| y^m / m! (what M2L contracts)
+  std::vector<float> srcCell_;  // per source node: centre (3), e^2, radius, delta_max (scaled)
+  struct Workspace;
+  std::unique_ptr<Workspace> ws_;
   TreecodeStats stats_;
 };
 

@@ -25,8 +25,10 @@ CoreKind parseCore(const std::string& name);  // throws InputError for an unknow
 // Everything a solver may be tuned by; the World fills it from the "velocity.*" parameters each step.
 struct VelocityOptions {
   CoreKind core = CoreKind::RosenheadMoore;
-  float theta = 0.4f;  // treecode opening angle: a cell of size s at distance d is used whole if s < theta d
-  int leafSize = 16;   // treecode: most vortons in a leaf
+  // treecode opening ratio: source cell B is translated into target cell A when rho_A + r_B < theta |z_A -
+  // c_B| (radii of the spheres holding their points, distance between their expansion centres)
+  float theta = 0.5f;
+  int leafSize = 128;  // treecode: most points in a leaf (the near field is summed directly leaf by leaf)
   float gridSpacing = 0.0f;  // poisson: cell size in m; 0 = automatic (from the vortons' core radii)
   int gridPadding = 4;       // poisson: cells kept around the vortons' support
 };

@@ -133,7 +133,8 @@ void treecodeArgs(benchmark::internal::Benchmark* b) {
       for (int threads : {1, 2})
         for (int n : {1000, 10000, 50000, 100000}) b->Args({n, threads, core, grad, 0});
   for (int threads : {1, 2}) b->Args({1000000, threads, 0, 0, 0});
-  for (int theta : {80, 60, 50, 40, 30}) b->Args({50000, 2, 0, 0, theta});
+  for (int threads : {1, 2})
+    for (int theta : {80, 70, 60, 55, 50, 40, 30}) b->Args({50000, threads, 0, 0, theta});
 }
 
 BENCHMARK(BM_Direct)->Apply(directArgs)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
