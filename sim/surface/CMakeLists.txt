@@ -6,3 +6,4 @@ add_library(eddy_surface STATIC
   feature_transform.cpp
 )
 target_link_libraries(eddy_surface PUBLIC eddy_engine)
+target_compile_options(eddy_surface PRIVATE -fvect-cost-model=dynamic -fno-math-errno)

@@ -1,11 +1,17 @@
 #include "sim/surface/feature_transform.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 
 #include "engine/parallel.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace eddy::surface {
 namespace {
@@ -15,6 +21,10 @@ namespace {
 // the prefetcher streams (16-column tiles left the z pass 2.4x slower than the y pass: one TLB and cache
 // miss per 64 bytes at a 64 KiB stride).
 constexpr int kTile = 128;
+// Band flags are kept per segment of kSeg x-columns of a row (kTile is a multiple): a narrow band touches
+// only the segments near the surface, not whole rows.
+constexpr int kSeg = 16;
+static_assert(kTile % kSeg == 0 && kSeg % 4 == 0);
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 void ensure(FeatureTransform::Scratch& s, int n) {
@@ -27,30 +37,71 @@ void ensure(FeatureTransform::Scratch& s, int n) {
   }
   if (s.rows.size() < std::size_t(n)) {
     s.rows.resize(std::size_t(n));
-    s.vertex.resize(std::size_t(n));
-    s.apex.resize(std::size_t(n));
-    s.owner.resize(std::size_t(n));
-    s.cutNum.resize(std::size_t(n));
-    s.cutDen.resize(std::size_t(n));
+    s.stack.resize(std::size_t(n));
+    s.start.resize(std::size_t(n) + 1);
+    s.slots.resize(std::size_t(n));
+    s.slotAt.resize(std::size_t(n));
   }
 }
 
-// out[q] = in[q] dilated by `reach` positions along a line of n flags (stride apart); reach < 0: unbounded
-// (every position set as soon as one is).
-void dilate(const std::uint8_t* in, std::uint8_t* out, int n, std::size_t stride, int reach) {
+// o[i] = -clampW inside, +clampW outside (inside[i] is 0 or 1, so the product is exact); vectorized.
+void clampRun(float* __restrict o, const std::uint8_t* __restrict inside, int n, float clampW) {
+  for (int i = 0; i < n; ++i) o[i] = clampW * (1.0f - 2.0f * float(inside[i]));
+}
+
+// f(i) for every i < n with flags[i] != 0, ascending; 16 flags per test.
+template <typename F>
+inline void forEachSet(const std::uint8_t* flags, int n, F&& f) {
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  for (; i + 16 <= n; i += 16) {
+    unsigned m = unsigned(_mm_movemask_epi8(
+                     _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(flags + i)), zero))) ^
+                 0xffffu;
+    while (m) {
+      f(i + __builtin_ctz(m));
+      m &= m - 1;
+    }
+  }
+#endif
+  for (; i < n; ++i)
+    if (flags[i]) f(i);
+}
+
+// n rows of `bytes` flags, `stride` apart: out row q = OR of the in rows within `reach` of q (reach < 0:
+// of all rows), i.e. every flag dilated by reach positions across the rows. Byte-wise ORs over contiguous
+// rows (vectorized), so the strided direction costs no strided access.
+void dilate(const std::uint8_t* in, std::uint8_t* out, int n, std::size_t bytes, std::size_t stride,
+            int reach) {
+  auto orInto = [bytes](std::uint8_t* __restrict dst, const std::uint8_t* __restrict src) {
+    for (std::size_t b = 0; b < bytes; ++b) dst[b] |= src[b];
+  };
   if (reach < 0 || reach >= n) {
-    std::uint8_t any = 0;
-    for (int q = 0; q < n; ++q) any |= in[std::size_t(q) * stride];
-    for (int q = 0; q < n; ++q) out[std::size_t(q) * stride] = any;
+    std::memcpy(out, in, bytes);
+    for (int q = 1; q < n; ++q) orInto(out, in + std::size_t(q) * stride);
+    for (int q = 1; q < n; ++q) std::memcpy(out + std::size_t(q) * stride, out, bytes);
     return;
   }
-  int last = std::numeric_limits<int>::min() / 2;  // last set input position at or before q + reach
-  for (int q = 0; q < n; ++q) out[std::size_t(q) * stride] = 0;
+  if (stride == bytes) {  // contiguous rows: 2 reach + 1 shifted ORs over the whole block
+    const std::size_t total = std::size_t(n) * bytes;
+    std::memcpy(out, in, total);
+    for (int d = 1; d <= std::min(reach, n - 1); ++d) {
+      const std::size_t shift = std::size_t(d) * bytes, len = total - shift;
+      std::uint8_t* __restrict o = out;
+      const std::uint8_t* __restrict a = in + shift;  // row q + d into row q
+      for (std::size_t b = 0; b < len; ++b) o[b] |= a[b];
+      std::uint8_t* __restrict o2 = out + shift;
+      const std::uint8_t* __restrict a2 = in;  // row q - d into row q
+      for (std::size_t b = 0; b < len; ++b) o2[b] |= a2[b];
+    }
+    return;
+  }
   for (int q = 0; q < n; ++q) {
-    if (!in[std::size_t(q) * stride]) continue;
-    const int lo = std::max({0, q - reach, last + reach + 1}), hi = std::min(n - 1, q + reach);
-    for (int r = lo; r <= hi; ++r) out[std::size_t(r) * stride] = 1;
-    last = q;
+    std::uint8_t* o = out + std::size_t(q) * stride;
+    const int lo = std::max(0, q - reach), hi = std::min(n - 1, q + reach);
+    std::memcpy(o, in + std::size_t(lo) * stride, bytes);
+    for (int p = lo + 1; p <= hi; ++p) orInto(o, in + std::size_t(p) * stride);
   }
 }
 
@@ -59,81 +110,308 @@ inline void copyTile(T* dst, const T* src, int w) {
   std::memcpy(dst, src, std::size_t(w) * sizeof(T));
 }
 
+// The band's short-window alternative to the envelope for one segment (columns [c0, c1)) of a tile: no
+// parabola farther than `window` = floor(reach) positions can bring a point into the band, so each output
+// is the minimum of f(p) + (q - p)^2 over the window, in ascending p with a strict compare (ties keep the
+// lower p, as the envelope's do), computed as the envelope computes it (float, d * d + f): bitwise the
+// envelope's result, branch-free over 4 columns at a time. slotAt[p]: gathered row of position p, or -1
+// where the segment holds nothing within reach.
+void windowSegment(FeatureTransform::Scratch& s, const int* slotAt, int n, int c0, int c1, int window,
+                   const std::uint8_t* of, std::size_t flagStride, bool allOut, float limit2,
+                   std::int32_t none) {
+  constexpr int kVec = kSeg / 4;
+  const int vecEnd = c0 + (c1 - c0) / 4 * 4, vecs = (vecEnd - c0) / 4;
+  for (int q = 0; q < n; ++q) {
+    if (!allOut && !of[std::size_t(q) * flagStride]) continue;
+    const int lo = std::max(0, q - window), hi = std::min(n - 1, q + window);
+    float* oh = &s.outHeight[std::size_t(q) * kTile];
+    std::int32_t* ofe = &s.outFeature[std::size_t(q) * kTile];
+#if defined(__SSE2__)
+    __m128 bh[kVec];
+    __m128i bf[kVec];
+    for (int v = 0; v < kVec; ++v) {
+      bh[v] = _mm_set1_ps(kInf);
+      bf[v] = _mm_set1_epi32(none);
+    }
+    for (int p = lo; p <= hi; ++p) {
+      const int r = slotAt[p];
+      if (r < 0) continue;
+      const float d = float(q) - float(p);
+      const __m128 dd = _mm_set1_ps(d * d);
+      const float* hr = &s.height[std::size_t(r) * kTile + std::size_t(c0)];
+      const std::int32_t* fr = &s.feature[std::size_t(r) * kTile + std::size_t(c0)];
+      for (int v = 0; v < vecs; ++v) {
+        const __m128 h = _mm_add_ps(dd, _mm_loadu_ps(hr + 4 * v));
+        const __m128 m = _mm_cmplt_ps(h, bh[v]);
+        const __m128i mi = _mm_castps_si128(m);
+        bh[v] = _mm_or_ps(_mm_and_ps(m, h), _mm_andnot_ps(m, bh[v]));
+        const __m128i f = _mm_loadu_si128(reinterpret_cast<const __m128i*>(fr + 4 * v));
+        bf[v] = _mm_or_si128(_mm_and_si128(mi, f), _mm_andnot_si128(mi, bf[v]));
+      }
+    }
+    const __m128 L2 = _mm_set1_ps(limit2), inf = _mm_set1_ps(kInf);
+    const __m128i noneV = _mm_set1_epi32(none);
+    for (int v = 0; v < vecs; ++v) {
+      const __m128 in = _mm_cmple_ps(bh[v], L2);
+      const __m128i ini = _mm_castps_si128(in);
+      _mm_storeu_ps(oh + c0 + 4 * v, _mm_or_ps(_mm_and_ps(in, bh[v]), _mm_andnot_ps(in, inf)));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(ofe + c0 + 4 * v),
+                       _mm_or_si128(_mm_and_si128(ini, bf[v]), _mm_andnot_si128(ini, noneV)));
+    }
+    const int cTail = vecEnd;
+#else
+    const int cTail = c0;
+    (void)vecs;
+#endif
+    for (int c = cTail; c < c1; ++c) {
+      float best = kInf;
+      std::int32_t bestF = none;
+      for (int p = lo; p <= hi; ++p) {
+        const int r = slotAt[p];
+        if (r < 0) continue;
+        const float d = float(q) - float(p);
+        const float h = d * d + s.height[std::size_t(r) * kTile + std::size_t(c)];
+        if (h < best) {
+          best = h;
+          bestF = s.feature[std::size_t(r) * kTile + std::size_t(c)];
+        }
+      }
+      const bool in = best <= limit2;
+      oh[c] = in ? best : kInf;
+      ofe[c] = in ? bestF : none;
+    }
+  }
+}
+
 // One tile of up to kTile adjacent x-columns of a y or z line pass: element (column c, line position q) is
-// at base + c + q * stride. Input rows whose flag is clear are empty (no feature within reach); output rows
-// whose flag is clear are not written (the next pass will not read them). height/feature are updated in
-// place: the whole tile is gathered before anything is written.
+// at base + c + q * stride. The tile's columns fall in `segs` segments of kSeg; flag (q, g) =
+// flag[q * flagStride + g]. An input segment whose flag is clear holds nothing within reach (it is not
+// read); an output segment whose flag is clear is not written (the next pass will not read it).
+// height/feature are updated in place: the whole tile is gathered before anything is written.
 void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* feature, std::size_t base,
                   std::size_t stride, int n, int w, const std::uint8_t* inFlag, const std::uint8_t* outFlag,
-                  std::size_t flagStride, float limit2) {
+                  std::size_t flagStride, float limit2, std::int32_t none, int window) {
+  const int segs = (w + kSeg - 1) / kSeg;
   int rows = 0;
   for (int q = 0; q < n; ++q) {
-    if (!inFlag[std::size_t(q) * flagStride]) continue;
+    const std::uint8_t* f = inFlag + std::size_t(q) * flagStride;
+    std::uint8_t any = 0;
+    for (int g = 0; g < segs; ++g) any |= f[g];
+    if (!any) continue;
     const std::size_t at = base + std::size_t(q) * stride;
     copyTile(&s.height[std::size_t(rows) * kTile], height + at, w);
     copyTile(&s.feature[std::size_t(rows) * kTile], feature + at, w);
     s.rows[std::size_t(rows)] = q;
     ++rows;
   }
-  int* vertex = s.vertex.data();
-  float* apex = s.apex.data();
-  std::int32_t* owner = s.owner.data();
-  double* cutNum = s.cutNum.data();
-  double* cutDen = s.cutDen.data();
-  for (int c = 0; c < w; ++c) {
-    // Lower envelope of the parabolas (x - q)^2 + f(q) over the non-empty rows, in ascending q; a parabola
-    // is dropped when the new one is below it over its whole interval (the classic test s <= cut[top]).
-    // Each interval's left end s = num / den is kept as the fraction and compared by cross-multiplying
-    // (den > 0): no division on the dependent chain (it was the pass's bottleneck), and exact in double for
-    // integer heights.
-    int top = -1;
-    for (int r = 0; r < rows; ++r) {
-      const float fq = s.height[std::size_t(r) * kTile + std::size_t(c)];
-      if (!(fq <= limit2)) continue;  // no feature, or one that cannot bring any point into the band
-      const int q = s.rows[std::size_t(r)];
-      const double qd = double(q), hq = double(fq) + qd * qd;
-      double num = -1.0, den = 0.0;  // -infinity
-      while (top >= 0) {
-        const double v = double(vertex[top]);
-        num = hq - (double(apex[top]) + v * v);
-        den = 2.0 * (qd - v);
-        if (num * cutDen[top] > cutNum[top] * den) break;  // s > from[top]: keep it
-        --top;
-        num = -1.0;
-        den = 0.0;
-      }
-      ++top;
-      vertex[top] = q;
-      apex[top] = fq;
-      owner[top] = s.feature[std::size_t(r) * kTile + std::size_t(c)];
-      cutNum[top] = num;
-      cutDen[top] = den;
-    }
-    int e = 0;
+  FeatureTransform::Parabola* stack = s.stack.data();  // the lower envelope, left to right
+  int* start = s.start.data();                         // first line position each parabola owns
+  int* slots = s.slots.data();                         // gathered rows whose segment flag is set
+  for (int g = 0; g < segs; ++g) {
+    int used = 0;
+    for (int r = 0; r < rows; ++r)
+      if (inFlag[std::size_t(s.rows[std::size_t(r)]) * flagStride + std::size_t(g)]) slots[used++] = r;
+    bool allOut = true, anyOut = false;
     for (int q = 0; q < n; ++q) {
-      if (!outFlag[std::size_t(q) * flagStride]) continue;
-      float hq = kInf;
-      std::int32_t fq = -1;
-      if (top >= 0) {
-        const double qd = double(q);
-        // ties at a boundary stay with the earlier parabola
-        while (e < top && cutNum[e + 1] < qd * cutDen[e + 1]) ++e;
-        const float d = float(q) - float(vertex[e]);
-        const float hh = d * d + apex[e];
-        if (hh <= limit2) {
-          hq = hh;
-          fq = owner[e];
+      const bool o = outFlag[std::size_t(q) * flagStride + std::size_t(g)] != 0;
+      allOut &= o;
+      anyOut |= o;
+    }
+    if (!anyOut) continue;
+    const std::uint8_t* of = outFlag + std::size_t(g);
+    if (window >= 0) {
+      int* slotAt = s.slotAt.data();
+      for (int q = 0; q < n; ++q) slotAt[q] = -1;
+      for (int u = 0; u < used; ++u) slotAt[s.rows[std::size_t(slots[u])]] = slots[u];
+      windowSegment(s, slotAt, n, g * kSeg, std::min(w, (g + 1) * kSeg), window, of, flagStride, allOut,
+                    limit2, none);
+      continue;
+    }
+    for (int c = g * kSeg, cEnd = std::min(w, c + kSeg); c < cEnd; ++c) {
+      // Lower envelope of the parabolas (x - q)^2 + f(q) over the non-empty rows, in ascending q; a
+      // parabola is dropped when the new one is below it over its whole interval (the classic test
+      // s <= cut[top]). The intersection s = num / den is compared by cross-multiplying with the top's
+      // interval end (den > 0, exact in double for integer heights): no division on the dependent chain.
+      int top = -1;
+      double topNum = 0.0, topDen = 0.0;  // the top's interval end as a fraction (top > 0)
+      double topLifted = 0.0, topQ = 0.0;
+      for (int u = 0; u < used; ++u) {
+        const int r = slots[u];
+        const float fq = s.height[std::size_t(r) * kTile + std::size_t(c)];
+        if (!(fq <= limit2)) continue;  // no feature, or one that cannot bring any point into the band
+        const int q = s.rows[std::size_t(r)];
+        const double qd = double(q), hq = double(fq) + qd * qd;
+        double num = -1.0, den = 0.0;  // -infinity
+        while (top >= 0) {
+          num = hq - topLifted;
+          den = 2.0 * (qd - topQ);
+          if (top == 0 || num * topDen > topNum * den) break;  // s > from[top]: keep it
+          --top;
+          const FeatureTransform::Parabola& t = stack[top];
+          topNum = t.num;
+          topDen = t.den;
+          topLifted = t.lifted;
+          topQ = double(t.q);
+          num = -1.0;
+          den = 0.0;
+        }
+        ++top;
+        stack[top] = FeatureTransform::Parabola{hq, num, den, q, r};
+        topNum = num;
+        topDen = den;
+        topLifted = hq;
+        topQ = qd;
+      }
+      float* oh = &s.outHeight[std::size_t(c)];
+      std::int32_t* ofe = &s.outFeature[std::size_t(c)];
+      if (top < 0) {
+        for (int q = 0; q < n; ++q) {
+          oh[std::size_t(q) * kTile] = kInf;
+          ofe[std::size_t(q) * kTile] = none;
+        }
+        continue;
+      }
+      // Each parabola owns the positions q > its interval's left end (ties stay with the earlier one): the
+      // first is floor(s) + 1, exact in double for integer heights (|s| < 2^31, denominators < 2^32).
+      start[0] = 0;
+      for (int e = 1; e <= top; ++e) {
+        const double x = stack[e].num / stack[e].den;
+        start[e] = x < 0.0 ? 0 : x >= double(n) ? n : int(std::floor(x)) + 1;
+      }
+      start[top + 1] = n;
+      if (allOut && !(limit2 < kInf)) {  // unbounded: every position is written and in reach
+        for (int e = 0; e <= top; ++e) {
+          const float v = float(stack[e].q), a = s.height[std::size_t(stack[e].r) * kTile + std::size_t(c)];
+          const std::int32_t f = s.feature[std::size_t(stack[e].r) * kTile + std::size_t(c)];
+          for (int q = start[e], end = start[e + 1]; q < end; ++q) {
+            const float d = float(q) - v;
+            oh[std::size_t(q) * kTile] = d * d + a;
+            ofe[std::size_t(q) * kTile] = f;
+          }
+        }
+        continue;
+      }
+      for (int e = 0; e <= top; ++e) {
+        const float v = float(stack[e].q), a = s.height[std::size_t(stack[e].r) * kTile + std::size_t(c)];
+        const std::int32_t f = s.feature[std::size_t(stack[e].r) * kTile + std::size_t(c)];
+        for (int q = start[e], end = start[e + 1]; q < end; ++q) {
+          if (!allOut && !of[std::size_t(q) * flagStride]) continue;
+          const float d = float(q) - v;
+          const float hh = d * d + a;
+          const bool in = hh <= limit2;
+          oh[std::size_t(q) * kTile] = in ? hh : kInf;
+          ofe[std::size_t(q) * kTile] = in ? f : none;
         }
       }
-      s.outHeight[std::size_t(q) * kTile + std::size_t(c)] = hq;
-      s.outFeature[std::size_t(q) * kTile + std::size_t(c)] = fq;
     }
   }
   for (int q = 0; q < n; ++q) {
-    if (!outFlag[std::size_t(q) * flagStride]) continue;
+    const std::uint8_t* f = outFlag + std::size_t(q) * flagStride;
     const std::size_t at = base + std::size_t(q) * stride;
-    copyTile(height + at, &s.outHeight[std::size_t(q) * kTile], w);
-    copyTile(feature + at, &s.outFeature[std::size_t(q) * kTile], w);
+    for (int g = 0; g < segs;) {  // runs of flagged segments
+      if (!f[g]) {
+        ++g;
+        continue;
+      }
+      int e = g + 1;
+      while (e < segs && f[e]) ++e;
+      const int c0 = g * kSeg, c1 = std::min(w, e * kSeg);
+      copyTile(height + at + std::size_t(c0), &s.outHeight[std::size_t(q) * kTile + std::size_t(c0)],
+               c1 - c0);
+      copyTile(feature + at + std::size_t(c0), &s.outFeature[std::size_t(q) * kTile + std::size_t(c0)],
+               c1 - c0);
+      g = e;
+    }
+  }
+}
+
+#if defined(__SSE2__)
+// distance2 from the 4 lattice points (X, y, z) to the samples s[0..3], 4 at a time: the same IEEE operations
+// in the same order as distance2 (no contraction without FMA), so bitwise its values.
+inline __m128 distance2x4(const SurfacePoint* const s[4], __m128 X, __m128 Y, __m128 Z) {
+  static_assert(offsetof(SurfacePoint, p) == 0 && offsetof(SurfacePoint, radius) == 12 &&
+                    offsetof(SurfacePoint, n) == 16 && sizeof(SurfacePoint) == 32,
+                "distance2x4 loads a SurfacePoint as two 4-float rows");
+  const float *s0 = &s[0]->p.x, *s1 = &s[1]->p.x, *s2 = &s[2]->p.x, *s3 = &s[3]->p.x;
+  __m128 px = _mm_loadu_ps(s0), py = _mm_loadu_ps(s1), pz = _mm_loadu_ps(s2), rad = _mm_loadu_ps(s3);
+  _MM_TRANSPOSE4_PS(px, py, pz, rad);
+  __m128 nx = _mm_loadu_ps(s0 + 4), ny = _mm_loadu_ps(s1 + 4), nz = _mm_loadu_ps(s2 + 4),
+         pad = _mm_loadu_ps(s3 + 4);
+  _MM_TRANSPOSE4_PS(nx, ny, nz, pad);
+  const __m128 zero = _mm_setzero_ps();
+  const __m128 vx = _mm_sub_ps(X, px), vy = _mm_sub_ps(Y, py), vz = _mm_sub_ps(Z, pz);
+  const __m128 vv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vx, vx), _mm_mul_ps(vy, vy)), _mm_mul_ps(vz, vz));
+  const __m128 dn = _mm_add_ps(_mm_add_ps(_mm_mul_ps(vx, nx), _mm_mul_ps(vy, ny)), _mm_mul_ps(vz, nz));
+  const __m128 dn2 = _mm_mul_ps(dn, dn);
+  const __m128 t = _mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(vv, dn2), zero));
+  const __m128 e = _mm_max_ps(_mm_sub_ps(t, rad), zero);
+  return _mm_add_ps(dn2, _mm_mul_ps(e, e));
+}
+#endif
+
+// One run [i0, i1) of reached points of row (j, k) in the output pass: d2[i] = distance2 from the point to
+// the sample of its feature and, where its height is <= polish2, the minimum with the samples of its 6 face
+// neighbours' features (fr: the row's features; nb[a]: the feature row beside it along y-, y+, z-, z+ or
+// null outside the grid). Branch-free 4 at a time (a neighbour with the same feature or none gives the same
+// or the sentinel's huge value, so taking the minimum over all 7 is the same as skipping those); feature
+// indices are clamped to the sentinel before the loads, so lanes whose result is discarded stay in bounds.
+void outputDistance2(const SurfacePoint* pts, std::int32_t none, const std::int32_t* fr,
+                     const std::int32_t* const nb[4], const float* hr, float polish2, int nx, int i0, int i1,
+                     int j, int k, float* d2) {
+  const std::uint32_t last = std::uint32_t(none);
+  auto at = [&](std::int32_t f) { return pts + std::min(std::uint32_t(f), last); };
+  int i = i0;
+#if defined(__SSE2__)
+  const __m128 Y = _mm_set1_ps(float(j)), Z = _mm_set1_ps(float(k)), P2 = _mm_set1_ps(polish2);
+  for (; i + 4 <= i1; i += 4) {
+    const float fi = float(i);
+    const __m128 X = _mm_set_ps(fi + 3.0f, fi + 2.0f, fi + 1.0f, fi);
+    const __m128i ownF = _mm_loadu_si128(reinterpret_cast<const __m128i*>(fr + i));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi32(ownF, _mm_set1_epi32(none))) == 0xffff) {
+      _mm_storeu_ps(d2 + i, _mm_set1_ps(kInf));  // none within reach: the clamp, as the sentinel gives
+      continue;
+    }
+    const SurfacePoint* s[4] = {at(fr[i]), at(fr[i + 1]), at(fr[i + 2]), at(fr[i + 3])};
+    const __m128 own = distance2x4(s, X, Y, Z);
+    const __m128 near = _mm_cmple_ps(_mm_loadu_ps(hr + i), P2);
+    if (!_mm_movemask_ps(near)) {
+      _mm_storeu_ps(d2 + i, own);
+      continue;
+    }
+    __m128 best = own;
+    // A direction whose 4 features all equal the own ones adds nothing (skipped).
+    auto same = [&](const std::int32_t* f) {
+      return _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(f)), ownF)) ==
+             0xffff;
+    };
+    // x neighbours (i - 1 and i + 4 may lie outside the row: the sentinel there)
+    if (i == 0 || !same(fr + i - 1)) {
+      const SurfacePoint* lo[4] = {i > 0 ? at(fr[i - 1]) : pts + last, s[0], s[1], s[2]};
+      best = _mm_min_ps(best, distance2x4(lo, X, Y, Z));
+    }
+    if (i + 4 >= nx || !same(fr + i + 1)) {
+      const SurfacePoint* hi[4] = {s[1], s[2], s[3], i + 4 < nx ? at(fr[i + 4]) : pts + last};
+      best = _mm_min_ps(best, distance2x4(hi, X, Y, Z));
+    }
+    for (int a = 0; a < 4; ++a) {
+      if (!nb[a] || same(nb[a] + i)) continue;
+      const std::int32_t* f = nb[a] + i;
+      const SurfacePoint* q[4] = {at(f[0]), at(f[1]), at(f[2]), at(f[3])};
+      best = _mm_min_ps(best, distance2x4(q, X, Y, Z));
+    }
+    _mm_storeu_ps(d2 + i, _mm_or_ps(_mm_and_ps(near, best), _mm_andnot_ps(near, own)));
+  }
+#endif
+  for (; i < i1; ++i) {
+    const glm::vec3 P{float(i), float(j), float(k)};
+    float best = distance2(*at(fr[i]), P);
+    if (hr[i] <= polish2) {
+      if (i > 0) best = std::min(best, distance2(*at(fr[i - 1]), P));
+      if (i + 1 < nx) best = std::min(best, distance2(*at(fr[i + 1]), P));
+      for (int a = 0; a < 4; ++a)
+        if (nb[a]) best = std::min(best, distance2(*at(nb[a][i]), P));
+    }
+    d2[i] = best;
   }
 }
 
@@ -144,102 +422,172 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
   const int nx = g.nx, ny = g.ny, nz = g.nz;
   const std::size_t n = g.count(), sy = std::size_t(nx), sz = std::size_t(nx) * std::size_t(ny);
   const std::size_t rowCount = std::size_t(ny) * std::size_t(nz);
+  const int segs = (nx + kSeg - 1) / kSeg;  // segments per row
+  const std::size_t S = std::size_t(segs);
   if (height_.size() < n) {  // grows only
     height_.resize(n);
     feature_.resize(n);
   }
-  rowX_.resize(rowCount);
-  rowY_.resize(rowCount);
-  rowZ_.resize(rowCount);
+  segX_.resize(rowCount * S);
+  segY_.resize(rowCount * S);
+  segZ_.resize(rowCount * S);
 
   // Reach: a point within maxDistance of the surface has a pinned point within maxDistance + sqrt(3) (the
-  // corners of the cell holding its closest surface point); 2 cells of slack.
+  // corners of the cell holding its closest surface point); 2 cells of slack. The flags are dilated by one
+  // cell more than the reach, so every face neighbour of a reached point lies in a written segment (the
+  // polish reads it).
   const bool banded = std::isfinite(maxDistance) && ws.sourceCount > 0;
   const float reach = banded ? maxDistance + 2.0f : kInf;
   const float limit2 = banded ? reach * reach : kInf;
-  const int reachCells = banded ? int(std::ceil(reach)) : -1;
+  const int reachCells = banded ? int(std::ceil(reach)) + 1 : -1;
+  // Narrow bands: the y and z passes take the minimum over a window of floor(reach) positions instead of
+  // the envelope (the same result; cheaper while the window is short).
+  const int window = banded && reach <= float(maxWindow) ? int(std::floor(reach)) : -1;
   float* height = height_.data();
   std::int32_t* feature = feature_.data();
   const std::uint8_t* pinned = ws.pinned.data();
+  const std::int32_t* source = ws.source.data();  // valid at pinned points
+  const std::int32_t none = ws.none();            // the sentinel sample
+  const bool anySurface = ws.sourceCount > 0;
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  auto lap = [&t0](double& ms) {
+    const auto t = Clock::now();
+    ms = std::chrono::duration<double, std::milli>(t - t0).count();
+    t0 = t;
+  };
 
-  // Pass x: per row, the nearest pinned point along the row (two scans). Rows without a pinned point are
-  // empty and not written.
-  for (std::size_t r = 0; r < rowCount; ++r) rowX_[r] = ws.sourceCount > 0 ? ws.rowPinned[r] : 0;
+  // Pass x: per row, the nearest pinned point along the row. Rows without a pinned point are empty and not
+  // written. Segment flags: within reachCells (along x) of a pinned point.
   parallel::forEach(
       0, rowCount,
       [&](std::size_t r) {
-        if (!rowX_[r]) return;
+        std::uint8_t* flag = segX_.data() + r * S;
+        if (!anySurface || !ws.rowPinned[r]) {
+          std::memset(flag, 0, S);
+          return;
+        }
         const std::size_t base = r * sy;
         const std::uint8_t* pin = pinned + base;
         float* hr = height + base;
         std::int32_t* fr = feature + base;
-        int last = -1;
-        for (int i = 0; i < nx; ++i) {
-          if (pin[i]) last = i;
-          fr[i] = last;  // nearest at or before i, as a row position for now
+        if (reachCells < 0) {
+          std::memset(flag, 1, S);
+        } else {
+          std::memset(flag, 0, S);
+          forEachSet(pin, nx, [&](int i) {
+            const int lo = std::max(0, i - reachCells) / kSeg, hi = std::min(nx - 1, i + reachCells) / kSeg;
+            for (int t = lo; t <= hi; ++t) flag[t] = 1;
+          });
         }
-        int next = -1;
-        for (int i = nx - 1; i >= 0; --i) {
-          if (pin[i]) next = i;
-          const int before = fr[i];
-          const int dl = before >= 0 ? i - before : std::numeric_limits<int>::max();
-          const int dr = next >= 0 ? next - i : std::numeric_limits<int>::max();
-          const int best = dl <= dr ? before : next;  // ties: the lower index
-          const float d = float(std::min(dl, dr));
-          if (d <= reach) {
-            hr[i] = d * d;
-            fr[i] = std::int32_t(base) + best;
-          } else {
-            hr[i] = kInf;
-            fr[i] = -1;
+        // Between consecutive pinned points a < b the points up to (a + b) / 2 take a (ties: the lower
+        // index), the rest b; before the first and after the last, that one. Straight fills per interval:
+        // the points within reach get d^2 and the feature, the others (inf, none) where their segment is
+        // flagged (no later pass reads the rest).
+        const int reachInt = reachCells < 0 ? nx : int(std::floor(reach));
+        auto unreached = [&](int i0, int i1) {
+          for (int t = i0 / kSeg; t * kSeg < i1; ++t) {
+            if (!flag[t]) continue;
+            for (int i = std::max(i0, t * kSeg), e = std::min(i1, (t + 1) * kSeg); i < e; ++i) {
+              hr[i] = kInf;
+              fr[i] = none;
+            }
           }
-        }
+        };
+        auto span = [&](int i0, int i1, int at, std::int32_t f) {  // [i0, i1) from pinned `at`
+          const int lo = std::max(i0, at - reachInt), hi = std::min(i1, at + reachInt + 1);
+          if (i0 < lo) unreached(i0, lo);
+          for (int i = lo; i < hi; ++i) {
+            const float d = float(i - at);
+            hr[i] = d * d;
+            fr[i] = f;
+          }
+          if (std::max(hi, i0) < i1) unreached(std::max(hi, i0), i1);
+        };
+        int prev = -1;
+        std::int32_t prevF = none;
+        auto pinnedAt = [&](int i) {
+          const std::int32_t f = source[base + std::size_t(i)];  // its sample
+          if (prev < 0) {
+            span(0, i, i, f);
+          } else {
+            const int mid = (prev + i) / 2;
+            span(prev + 1, mid + 1, prev, prevF);
+            span(mid + 1, i, i, f);
+          }
+          hr[i] = 0.0f;
+          fr[i] = f;
+          prev = i;
+          prevF = f;
+        };
+        forEachSet(pin, nx, pinnedAt);
+        span(prev + 1, nx, prev, prevF);
       },
       16);
 
-  // Pass y: per slice, rows within reach of a non-empty row; then the lower envelopes per tile of columns.
+  lap(phases.x);
+
+  // Pass y: per slice, segments within reach of a non-empty one; then the lower envelopes per tile of
+  // columns.
   parallel::forEach(0, std::size_t(nz), [&](std::size_t k) {
-    dilate(rowX_.data() + std::size_t(ny) * k, rowY_.data() + std::size_t(ny) * k, ny, 1, reachCells);
+    const std::size_t at = std::size_t(ny) * k * S;  // rows of S segment flags, along j
+    dilate(segX_.data() + at, segY_.data() + at, ny, S, S, reachCells);
   });
   const std::size_t tiles = (std::size_t(nx) + kTile - 1) / kTile;
+  const int tileSegs = kTile / kSeg;
   parallel::forEach(
       0, tiles * std::size_t(nz),
       [&](std::size_t t) {
         const std::size_t k = t / tiles, i0 = (t % tiles) * kTile;
-        const std::uint8_t* in = rowX_.data() + std::size_t(ny) * k;
+        const int w = int(std::min<std::size_t>(kTile, nx - i0));
+        const std::size_t at = std::size_t(ny) * k * S + (t % tiles) * std::size_t(tileSegs);
+        const std::uint8_t* in = segX_.data() + at;
         bool any = false;
-        for (int j = 0; j < ny && !any; ++j) any = in[j] != 0;
+        for (int j = 0; j < ny && !any; ++j)
+          for (int q = 0; q < (w + kSeg - 1) / kSeg; ++q) any |= in[std::size_t(j) * S + std::size_t(q)] != 0;
         if (!any) return;
         Scratch& s = scratch_.local();
         ensure(s, std::max(ny, nz));
-        envelopeTile(s, height, feature, i0 + sz * k, sy, ny, int(std::min<std::size_t>(kTile, nx - i0)), in,
-                     rowY_.data() + std::size_t(ny) * k, 1, limit2);
+        envelopeTile(s, height, feature, i0 + sz * k, sy, ny, w, in, segY_.data() + at, S, limit2, none,
+                     window);
       },
       4);
 
+  lap(phases.y);
+
   // Pass z: per (j), along k.
-  parallel::forEach(0, std::size_t(ny), [&](std::size_t j) {
-    dilate(rowY_.data() + j, rowZ_.data() + j, nz, std::size_t(ny), reachCells);
+  const std::size_t sliceFlags = std::size_t(ny) * S, chunk = 512;  // slices of flags, along k, in chunks
+  parallel::forEach(0, (sliceFlags + chunk - 1) / chunk, [&](std::size_t t) {
+    const std::size_t b0 = t * chunk, b1 = std::min(sliceFlags, b0 + chunk);
+    dilate(segY_.data() + b0, segZ_.data() + b0, nz, b1 - b0, sliceFlags, reachCells);
   });
   parallel::forEach(
       0, tiles * std::size_t(ny),
       [&](std::size_t t) {
         const std::size_t j = t / tiles, i0 = (t % tiles) * kTile;
-        const std::uint8_t* in = rowY_.data() + j;
+        const int w = int(std::min<std::size_t>(kTile, nx - i0));
+        const std::size_t at = j * S + (t % tiles) * std::size_t(tileSegs);
+        const std::uint8_t* in = segY_.data() + at;
+        const std::size_t fs = std::size_t(ny) * S;
         bool any = false;
-        for (int k = 0; k < nz && !any; ++k) any = in[std::size_t(k) * std::size_t(ny)] != 0;
+        for (int k = 0; k < nz && !any; ++k)
+          for (int q = 0; q < (w + kSeg - 1) / kSeg; ++q)
+            any |= in[std::size_t(k) * fs + std::size_t(q)] != 0;
         if (!any) return;
         Scratch& s = scratch_.local();
         ensure(s, std::max(ny, nz));
-        envelopeTile(s, height, feature, i0 + sy * j, sz, nz, int(std::min<std::size_t>(kTile, nx - i0)), in,
-                     rowZ_.data() + j, std::size_t(ny), limit2);
+        envelopeTile(s, height, feature, i0 + sy * j, sz, nz, w, in, segZ_.data() + at, fs, limit2, none,
+                     window);
       },
       4);
 
-  // Output: distance to the chosen sample, clamped and signed.
-  const float* phi = ws.phi.data();
-  const float* dist = ws.dist.data();
-  const std::int32_t* source = ws.source.data();
+  lap(phases.z);
+
+  // Output: distance to the chosen sample, clamped and signed. Per run of reached segments of a row: the
+  // tangent-disc distance^2 to the own feature's sample for every point (4 at a time), the polish only where
+  // a face neighbour's feature differs, then sqrt, clamp and sign (vectorized), and the pinned points'
+  // identified values on top. Segments out of reach get the clamp.
+  const std::uint8_t* inside = ws.inside.data();
   const SurfacePoint* pts = ws.sources.data();
   const float polish2 = kPolishRadius * kPolishRadius;
   const float clampW = clampCells * h;
@@ -248,43 +596,48 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
       [&](std::size_t r) {
         const std::size_t base = r * sy;
         float* o = out + base;
-        const float* ph = phi + base;
-        if (!rowZ_[r]) {  // nothing within reach: the clamp
-          for (int i = 0; i < nx; ++i) o[i] = ph[i] > 0.0f ? -clampW : clampW;
-          return;
-        }
+        const std::uint8_t* ph = inside + base;
+        const std::uint8_t* flag = segZ_.data() + r * S;
         const int j = int(r % std::size_t(ny)), k = int(r / std::size_t(ny));
-        for (int i = 0; i < nx; ++i) {
-          const std::size_t p = base + std::size_t(i);
-          float d;
-          if (pinned[p]) {
-            d = dist[p];  // as identified
-          } else if (feature[p] < 0) {
-            d = kFar;
-          } else {
-            const std::int32_t f = feature[p];
-            const glm::vec3 P{float(i), float(j), float(k)};
-            float best = distance2(pts[source[f]], P);
-            if (height[p] <= polish2) {
-              // The samples of the nearest pinned points of the 6 face neighbours: where the nearest
-              // lattice point and the nearest sample disagree, a neighbour's choice usually holds the
-              // better sample (one Jacobi closest-point exchange, read-only, so order-independent).
-              const std::size_t off[3] = {1, sy, sz};
-              const int c[3] = {i, j, k}, m[3] = {nx, ny, nz};
-              for (int a = 0; a < 3; ++a) {
-                const std::int32_t lo = c[a] > 0 ? feature[p - off[a]] : -1;
-                const std::int32_t hi = c[a] + 1 < m[a] ? feature[p + off[a]] : -1;
-                if (lo >= 0 && lo != f) best = std::min(best, distance2(pts[source[lo]], P));
-                if (hi >= 0 && hi != f) best = std::min(best, distance2(pts[source[hi]], P));
-              }
-            }
-            d = std::sqrt(best);
+        const std::int32_t* fr = feature + base;
+        const float* hr = height + base;
+        // The feature rows beside this one (the polish reads them only at reached points, whose face
+        // neighbours all lie in written segments).
+        const std::int32_t* const nb[4] = {j > 0 ? fr - sy : nullptr, j + 1 < ny ? fr + sy : nullptr,
+                                           k > 0 ? fr - sz : nullptr, k + 1 < nz ? fr + sz : nullptr};
+        float* d2 = nullptr;  // per-thread row scratch, fetched at the first reached run
+        for (int sg = 0; sg < segs;) {
+          int e = sg + 1;
+          while (e < segs && flag[e] == flag[sg]) ++e;
+          const int i0 = sg * kSeg, i1 = std::min(nx, e * kSeg);
+          if (!flag[sg]) {  // nothing within reach: the clamp
+            clampRun(o + i0, ph + i0, i1 - i0, clampW);
+            sg = e;
+            continue;
           }
-          const float v = std::min(d, clampCells) * h;
-          o[i] = ph[i] > 0.0f ? -v : v;
+          sg = e;
+          if (!d2) {
+            Scratch& s = scratch_.local();
+            if (s.rowD2.size() < std::size_t(nx)) s.rowD2.resize(std::size_t(nx));
+            d2 = s.rowD2.data();
+          }
+          outputDistance2(pts, none, fr, nb, hr, polish2, nx, i0, i1, j, k, d2);
+          // No feature: the sentinel's ~1e18 cells, i.e. the clamp.
+          for (int i = i0; i < i1; ++i) {
+            const float v = std::min(std::sqrt(d2[i]), clampCells) * h;
+            o[i] = ph[i] ? -v : v;
+          }
         }
+        if (!ws.rowPinned[r]) return;
+        const std::uint8_t* pin = pinned + base;
+        for (int i = 0; i < nx; ++i)
+          if (pin[i]) {
+            const float v = std::min(pts[fr[i]].dist, clampCells) * h;  // as identified (own sample)
+            o[i] = ph[i] ? -v : v;
+          }
       },
       8);
+  lap(phases.output);
 }
 
 }  // namespace eddy::surface

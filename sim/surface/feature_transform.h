@@ -1,9 +1,10 @@
 // Fast fill for the surface stage: exact Euclidean feature transform of the pinned points, then the
 // tangent-disc distance to the nearest pinned point's surface sample (strategy "feature_transform").
 //
-// Promise: after identifySurface (called with seedDiagonal = false: this fill does not need pass 4), `fill`
-// writes the final signed, clamped field (world units, negative inside, |value| <= clampCells * h) for every
-// grid point, in one call, with no sweeping iterations:
+// Promise: after identifySurface (called with forSweeps = false: this fill reads the pinned flags, `inside`,
+// the pinned points' `source` and the samples, nothing else), `fill` writes the final signed, clamped field
+// (world units, negative inside, |value| <= clampCells * h) for every grid point, in one call, with no
+// sweeping iterations:
 //  - pinned points: their identified distance, unchanged (bitwise the value the sweeping fills give them);
 //  - other points: d = sqrt(min distance2(sample, x)) over the sample of the nearest pinned lattice point
 //    and, within kPolishRadius cells of it, the samples of the nearest pinned points of the 6 face
@@ -14,15 +15,21 @@
 // The nearest pinned lattice point is exact (squared lattice distance; ties to the first parabola of the
 // lower envelope, a fixed order): separable lower envelopes of parabolas (Felzenszwalb & Huttenlocher 2012)
 // along x per row, then y, then z, each line computed by one task in a fixed order, so the result is
-// bitwise identical for any thread count. ws.dist and ws.source of free points are left as identification
-// wrote them (the field goes straight to `out`).
+// bitwise identical for any thread count. In a band whose reach is at most maxWindow cells the y and z
+// passes take the minimum over the window of positions that can reach the band instead (the same values,
+// ties to the lower position as the envelope's; tested bitwise).
 // Accuracy (tests/surface, 64^3 and 96^3 analytic shapes): within 3 h max <= 0.21 h, mean <= 0.016 h; whole
-// grid mean <= 0.031 h. Cost: O(N), no iterations — 3 line passes (the y and z passes gather up to 128 x
-// columns at a time, so every strided access is a contiguous run of up to 512 bytes) and one output pass
-// (one or a few tangent-disc distances per point); ~25 ns per point at 128^3 on the shared 2-core box,
-// against ~600 for the sweeps. With a finite band, only rows within reach of a pinned point are read or
-// written (a flag per row and pass); the others cost one store per point. Buffers (8 bytes per point, row
-// flags, per-thread line scratch) grow only, so per-frame use at a fixed grid size allocates nothing.
+// grid mean <= 0.031 h. Cost: O(N), no iterations — the x pass (straight fills between consecutive pinned
+// points of a row), the y and z passes (gathering up to 128 x columns at a time, so every strided access is
+// a contiguous run of up to 512 bytes; the envelope's interval ends are turned into integer start positions
+// once, then filled; the band's window minimum is branch-free over 4 columns), and one output pass
+// (tangent-disc distances 4 points at a time, the polish only for directions whose features differ). On the
+// 2-core box, 1 thread, 6-blob field: ~16 ns per point at 128^3 unbounded (27 before), ~4.6 ns in a 4-cell
+// band (11.5 before); docs/benchmarks-surface.md has the phase split. With a finite band, only segments of
+// 16 x-columns of a row within reach of a pinned point (a flag per segment and pass, dilated one cell
+// beyond the reach so every face neighbour of a reached point is written) are read or written; the others
+// cost one store per point. Buffers (8 bytes per point, segment flags, per-thread line scratch) grow only,
+// so per-frame use at a fixed grid size allocates nothing.
 #pragma once
 
 #include <cstddef>
@@ -45,22 +52,41 @@ class FeatureTransform {
   // issue-2 bound (<= 0.5 h within 5 h) broken on the rounded box at 64^3 (0.59 h); 4.5 and up reach 0.17 h.
   static constexpr float kPolishRadius = 5.0f;
 
+  // Bands whose reach (maxDistance + 2 cells) is at most this many cells take the y and z minima over a
+  // window of positions instead of the envelope: the same values (bitwise; tested with 0 = never), cheaper
+  // while the window is short (13 positions for a 4-cell band).
+  int maxWindow = 12;
+
+  struct Phases {  // wall ms of the last fill's passes (a stage timer for benchmarks)
+    double x = 0, y = 0, z = 0, output = 0;
+  };
+  Phases phases;
+
+  struct Parabola {   // one parabola of a lower envelope
+    double lifted;    // f(q) + q^2
+    double num, den;  // left end of its interval, num / den (den > 0; the first: -1 / 0)
+    int q, r;         // line position, gathered row
+  };
   struct Scratch {  // one line tile: gathered input, lower envelope, output
     std::vector<float> height;
     std::vector<std::int32_t> feature;
     std::vector<float> outHeight;
     std::vector<std::int32_t> outFeature;
-    std::vector<int> rows;               // non-empty input rows of the tile, ascending
-    std::vector<int> vertex;             // envelope: line position of each parabola
-    std::vector<float> apex;             // envelope: height of each parabola
-    std::vector<std::int32_t> owner;     // envelope: feature of each parabola
-    std::vector<double> cutNum, cutDen;  // envelope: left end of each parabola's interval, as a fraction
+    std::vector<int> rows;        // non-empty input rows of the tile, ascending
+    std::vector<Parabola> stack;  // envelope
+    std::vector<int> start;       // envelope: first line position each parabola owns
+    std::vector<int> slots;       // gathered rows of one segment
+    std::vector<int> slotAt;      // window pass: gathered row of each line position, -1 none
+    std::vector<float> rowD2;     // output: squared distance per point of one row
   };
 
  private:
   std::vector<float> height_;          // squared lattice distance to `feature_` (after the current pass)
-  std::vector<std::int32_t> feature_;  // flat index of the nearest pinned point found so far, -1 none
-  std::vector<std::uint8_t> rowX_, rowY_, rowZ_;  // per (j, k) row: holds a reached point after that pass
+  std::vector<std::int32_t> feature_;  // sample (ws.sources index) of the nearest pinned point so far;
+                                       // ws.none() (the far sentinel) where none is within reach
+  // per segment of 16 x-columns of a (j, k) row ((j + ny k) * segments + s): may hold a point within reach
+  // after that pass (a superset, dilated by one cell); clear segments are neither read nor written
+  std::vector<std::uint8_t> segX_, segY_, segZ_;
   tbb::enumerable_thread_specific<Scratch> scratch_;
 };
 

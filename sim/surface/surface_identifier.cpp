@@ -5,9 +5,16 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
 
 #include "engine/error.h"
 #include "engine/parallel.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace eddy::surface {
 namespace {
@@ -26,27 +33,33 @@ inline bool inside(float phi) {
   return phi > 0.0f;
 }
 
-// True if point (i,j,k) has a face neighbour on the other side of the surface.
-inline bool nextToCrossing(const float* phi, const Lattice& L, const int c[3], std::size_t p) {
-  const bool in = inside(phi[p]);
-  for (int a = 0; a < 3; ++a) {
-    if (c[a] > 0 && inside(phi[p - L.stride[a]]) != in) return true;
-    if (c[a] + 1 < L.n[a] && inside(phi[p + L.stride[a]]) != in) return true;
-  }
-  return false;
+constexpr float kFinite = std::numeric_limits<float>::max();
+
+// phi at a flat index, computed from the density exactly as the stored phi is (the same float expression,
+// so bitwise the stored value), for neighbours in slices another task may still be writing.
+struct PhiOf {
+  const float* rho;
+  float sign, threshold;
+  float operator()(std::size_t p) const { return sign * (rho[p] - threshold); }
+};
+
+// Per-thread row of inside flags (grows only).
+tbb::enumerable_thread_specific<std::vector<std::uint8_t>>& rowScratch() {
+  static tbb::enumerable_thread_specific<std::vector<std::uint8_t>> scratch;
+  return scratch;
 }
 
 // Distance (lattice units) from pinned point p to the local surface and its closest point there.
-inline float pinnedDistance(const float* phi, const Lattice& L, const int c[3], std::size_t p,
+inline float pinnedDistance(const PhiOf& phi, const Lattice& L, const int c[3], std::size_t p,
                             SurfacePoint& closest) {
-  const float f0 = phi[p];
+  const float f0 = phi(p);
   const bool in = inside(f0);
   float d[3] = {kFar, kFar, kFar};  // nearest crossing per axis, in cells
   float dir[3] = {0.0f, 0.0f, 0.0f};
   float g[3] = {0.0f, 0.0f, 0.0f};  // central-difference gradient of phi
   for (int a = 0; a < 3; ++a) {
     const bool lo = c[a] > 0, hi = c[a] + 1 < L.n[a];
-    const float fl = lo ? phi[p - L.stride[a]] : f0, fh = hi ? phi[p + L.stride[a]] : f0;
+    const float fl = lo ? phi(p - L.stride[a]) : f0, fh = hi ? phi(p + L.stride[a]) : f0;
     if (lo && inside(fl) != in) {
       d[a] = f0 / (f0 - fl);
       dir[a] = -1.0f;
@@ -99,71 +112,162 @@ inline float pinnedDistance(const float* phi, const Lattice& L, const int c[3], 
   return 1.0f / std::sqrt(n2);
 }
 
+// One x row: ph = phi of the row, pin = 1 where the sign differs from an x neighbour or from the same
+// position of one of the nbs rows nb (the y and z neighbour rows; signs computed from the density, as phi
+// is). c: scratch of nx + 2 bytes starting at c[-1]. Returns nonzero iff the row has a pinned point;
+// nonFinite: whether the row holds a non-finite density. Branch-free, 16 points at a time.
+template <bool kPhi>
+int classifyRow(const float* r, float* ph, std::uint8_t* inside, std::uint8_t* c, std::uint8_t* pin,
+                const float* const* nb, int nbs, int nx, float sign, float threshold, bool& nonFinite) {
+  int i = 0, count = 0;
+  bool bad = false;
+#if defined(__SSE2__)
+  const __m128 vs = _mm_set1_ps(sign), vt = _mm_set1_ps(threshold), zero = _mm_setzero_ps();
+  const __m128 absMask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), big = _mm_set1_ps(kFinite);
+  auto mask4 = [&](const float* q) {
+    return _mm_castps_si128(_mm_cmpgt_ps(_mm_mul_ps(vs, _mm_sub_ps(_mm_loadu_ps(q), vt)), zero));
+  };
+  auto mask16 = [&](const float* q) {
+    return _mm_packs_epi16(_mm_packs_epi32(mask4(q), mask4(q + 4)),
+                           _mm_packs_epi32(mask4(q + 8), mask4(q + 12)));
+  };
+  // Pass a: phi and the row's own signs (0xff inside), and the finiteness check.
+  __m128 finite = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  for (; i + 16 <= nx; i += 16) {
+    __m128i m[4];
+    for (int u = 0; u < 4; ++u) {
+      const __m128 v = _mm_loadu_ps(r + i + 4 * u);
+      finite = _mm_and_ps(finite, _mm_cmple_ps(_mm_and_ps(v, absMask), big));
+      const __m128 f = _mm_mul_ps(vs, _mm_sub_ps(v, vt));
+      if constexpr (kPhi) _mm_storeu_ps(ph + i + 4 * u, f);
+      m[u] = _mm_castps_si128(_mm_cmpgt_ps(f, zero));
+    }
+    const __m128i own = _mm_packs_epi16(_mm_packs_epi32(m[0], m[1]), _mm_packs_epi32(m[2], m[3]));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(c + i), own);
+    if constexpr (!kPhi)
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(inside + i), _mm_and_si128(own, _mm_set1_epi8(1)));
+  }
+  bad = _mm_movemask_ps(finite) != 0xf;
+#endif
+  for (int t = i; t < nx; ++t) {
+    const float v = r[t];
+    bad |= !(std::fabs(v) <= kFinite);
+    const float f = sign * (v - threshold);
+    if constexpr (kPhi)
+      ph[t] = f;
+    else
+      inside[t] = f > 0.0f;
+    c[t] = f > 0.0f ? 0xff : 0;
+  }
+  nonFinite = bad;
+  c[-1] = c[0];  // no neighbour beyond the ends: never a crossing
+  c[nx] = c[nx - 1];
+  i = 0;
+#if defined(__SSE2__)
+  const __m128i one = _mm_set1_epi8(1);
+  for (; i + 16 <= nx; i += 16) {
+    const __m128i own = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + i));
+    __m128i acc =
+        _mm_or_si128(_mm_xor_si128(own, _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + i - 1))),
+                     _mm_xor_si128(own, _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + i + 1))));
+    for (int b = 0; b < nbs; ++b) acc = _mm_or_si128(acc, _mm_xor_si128(own, mask16(nb[b] + i)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(pin + i), _mm_and_si128(acc, one));
+    count |= _mm_movemask_epi8(acc);
+  }
+#endif
+  for (; i < nx; ++i) {
+    std::uint8_t acc = (c[i] ^ c[i - 1]) | (c[i] ^ c[i + 1]);
+    for (int b = 0; b < nbs; ++b) acc |= c[i] ^ (sign * (nb[b][i] - threshold) > 0.0f ? 0xff : 0);
+    pin[i] = acc & 1;
+    count |= acc & 1;
+  }
+  return count;
+}
+
 }  // namespace
 
 Identification identifySurface(const UniformGrid<float>& density, float threshold, bool liquidIsDense,
-                               Workspace& ws, bool seedDiagonal) {
+                               Workspace& ws, bool forSweeps) {
   const GridShape& shape = density.shape();
   ws.prepare(shape);
   const std::size_t n = shape.count();
   const float sign = liquidIsDense ? 1.0f : -1.0f;
   const float* rho = density.data();
+  ws.prepareFor(forSweeps);
   float* phi = ws.phi.data();
+  std::uint8_t* insideFlags = ws.inside.data();
+  const int nx = shape.nx, ny = shape.ny, nz = shape.nz;
+  const Lattice L{{nx, ny, nz}, {1, std::size_t(nx), std::size_t(nx) * std::size_t(ny)}};
+  const std::size_t sy = L.stride[1], slice = L.stride[2];
+  const PhiOf phiOf{rho, sign, threshold};
 
-  // Pass 1: phi and the first non-finite value (deterministic: the minimum flat index over fixed chunks).
-  const std::size_t bad = parallel::reduce(
-      std::size_t(0), n, kNone,
-      [&](std::size_t b, std::size_t e) {
-        std::size_t first = kNone;
-        for (std::size_t p = b; p < e; ++p) {
-          const float v = rho[p];
-          if (!std::isfinite(v) && first == kNone) first = p;
-          phi[p] = sign * (v - threshold);
-        }
-        return first;
-      },
-      [](std::size_t a, std::size_t b) { return a < b ? a : b; }, 1 << 15);
+  // One pass per z-slice: phi, the pinned flags (a branch-free compare of the row against its x neighbours
+  // and the 4 rows beside it, signs taken from the density directly so no slice waits for another), the row
+  // flags, and the distance and sample of each pinned point (slice-local sample order, flat within the
+  // slice), plus the first non-finite value of the slice.
+  parallel::forEach(0, std::size_t(nz), [&](std::size_t k) {
+    std::vector<std::uint8_t>& in = rowScratch().local();
+    if (in.size() < std::size_t(nx) + 2) in.resize(std::size_t(nx) + 2);
+    std::uint8_t* c = in.data() + 1;  // c[-1] and c[nx] are padding
+    std::vector<SurfacePoint>& samples = ws.sliceSamples[k];
+    std::vector<std::uint32_t>& at = ws.slicePoints[k];
+    samples.clear();
+    at.clear();
+    std::size_t firstBad = kNone;
+    for (int j = 0; j < ny; ++j) {
+      const std::size_t base = sy * std::size_t(j) + slice * k;
+      const float* r = rho + base;
+      std::uint8_t* pin = ws.pinned.data() + base;
+      const float* nb[4];
+      int nbs = 0;
+      if (j > 0) nb[nbs++] = r - sy;
+      if (j + 1 < ny) nb[nbs++] = r + sy;
+      if (k > 0) nb[nbs++] = r - slice;
+      if (k + 1 < std::size_t(nz)) nb[nbs++] = r + slice;
+      bool nonFinite = false;
+      const int count = forSweeps ? classifyRow<true>(r, phi + base, nullptr, c, pin, nb, nbs, nx, sign,
+                                                      threshold, nonFinite)
+                                  : classifyRow<false>(r, nullptr, insideFlags + base, c, pin, nb, nbs, nx,
+                                                       sign, threshold, nonFinite);
+      if (nonFinite && firstBad == kNone)
+        for (int i = 0; i < nx; ++i)
+          if (!std::isfinite(r[i])) {
+            firstBad = base + std::size_t(i);
+            break;
+          }
+      ws.rowPinned[std::size_t(j) + std::size_t(ny) * k] = count > 0;
+      if (!count) continue;
+      int cc[3] = {0, j, int(k)};
+      for (cc[0] = 0; cc[0] < nx; ++cc[0]) {
+        if (!pin[cc[0]]) continue;
+        const std::size_t p = base + std::size_t(cc[0]);
+        SurfacePoint s;
+        s.dist = pinnedDistance(phiOf, L, cc, p, s);
+        if (forSweeps) ws.dist[p] = s.dist;
+        ws.source[p] = std::int32_t(samples.size());  // slice-local for now
+        samples.push_back(s);
+        at.push_back(std::uint32_t(p));
+      }
+    }
+    ws.sliceBad[k] = firstBad;
+  });
+  std::size_t bad = kNone;
+  for (int k = 0; k < nz; ++k) bad = std::min(bad, ws.sliceBad[std::size_t(k)]);
   if (bad != kNone) {
-    const std::size_t nx = std::size_t(shape.nx), ny = std::size_t(shape.ny);
-    const std::size_t i = bad % nx, j = (bad / nx) % ny, k = bad / (nx * ny);
+    const std::size_t i = bad % std::size_t(nx), j = (bad / std::size_t(nx)) % std::size_t(ny),
+                      k = bad / (std::size_t(nx) * std::size_t(ny));
     throw InputError(describe("", "density",
                               "non-finite value " + std::to_string(rho[bad]) + " at (i, j, k) = (" +
                                   std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) +
                                   "); every value must be finite"));
   }
 
-  const Lattice L{{shape.nx, shape.ny, shape.nz},
-                  {1, std::size_t(shape.nx), std::size_t(shape.nx) * std::size_t(shape.ny)}};
-  const std::size_t slice = L.stride[2];
-
-  // Pass 2: pinned flags and per-slice counts (so sources can be laid out in flat order in parallel).
-  parallel::forEach(0, std::size_t(shape.nz), [&](std::size_t k) {
-    std::size_t count = 0;
-    int c[3] = {0, 0, int(k)};
-    for (c[1] = 0; c[1] < shape.ny; ++c[1])
-      for (c[0] = 0; c[0] < shape.nx; ++c[0]) {
-        const std::size_t p = std::size_t(c[0]) + L.stride[1] * std::size_t(c[1]) + slice * k;
-        const bool pin = nextToCrossing(phi, L, c, p);
-        ws.pinned[p] = pin ? 1 : 0;
-        count += pin;
-      }
-    ws.sliceCount[k] = count;
-  });
-  // Rows holding a pinned point (pass 4 only visits rows next to one).
-  parallel::forEach(0, std::size_t(shape.nz), [&](std::size_t k) {
-    for (int j = 0; j < shape.ny; ++j) {
-      const std::uint8_t* row = ws.pinned.data() + L.stride[1] * std::size_t(j) + slice * k;
-      std::uint8_t any = 0;
-      for (int i = 0; i < shape.nx; ++i) any |= row[i];
-      ws.rowPinned[std::size_t(j) + std::size_t(shape.ny) * k] = any;
-    }
-  });
   std::size_t total = 0;
-  for (int k = 0; k < shape.nz; ++k) {
-    const std::size_t c = ws.sliceCount[std::size_t(k)];
+  for (int k = 0; k < nz; ++k) {
     ws.sliceCount[std::size_t(k)] = total;
-    total += c;
+    total += ws.sliceSamples[std::size_t(k)].size();
   }
+  ws.sliceCount[std::size_t(nz)] = total;
   // Capacity is kept between frames; it only grows when a frame has more surface than any before.
   if (ws.sources.capacity() < total + 1) ws.sources.reserve(total + 1 + total / 4);
   ws.sources.resize(total + 1);
@@ -172,23 +276,28 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   ws.sources[total] = SurfacePoint{glm::vec3(1e18f), 0.0f, glm::vec3(0.0f), 0.0f};
   const std::int32_t none = ws.none();
 
-  // Pass 3: distances and closest points of the pinned points; everything else starts unknown.
-  parallel::forEach(0, std::size_t(shape.nz), [&](std::size_t k) {
-    std::size_t next = ws.sliceCount[k];
-    int c[3] = {0, 0, int(k)};
-    for (c[1] = 0; c[1] < shape.ny; ++c[1])
-      for (c[0] = 0; c[0] < shape.nx; ++c[0]) {
-        const std::size_t p = std::size_t(c[0]) + L.stride[1] * std::size_t(c[1]) + slice * k;
-        if (ws.pinned[p]) {
-          ws.dist[p] = pinnedDistance(phi, L, c, p, ws.sources[next]);
-          ws.source[p] = std::int32_t(next);
-          ++next;
-        } else {
-          ws.dist[p] = kFar;
-          ws.source[p] = none;
-        }
-      }
+  // Samples in flat order; pinned points' source becomes global. Touches only the pinned points.
+  parallel::forEach(0, std::size_t(nz), [&](std::size_t k) {
+    const std::size_t offset = ws.sliceCount[k];
+    const std::vector<SurfacePoint>& samples = ws.sliceSamples[k];
+    const std::vector<std::uint32_t>& at = ws.slicePoints[k];
+    std::copy(samples.begin(), samples.end(), ws.sources.begin() + std::ptrdiff_t(offset));
+    for (std::size_t s = 0; s < at.size(); ++s) ws.source[at[s]] = std::int32_t(offset + s);
   });
+
+  if (forSweeps) {
+    // The sweeping fills start every free point unknown (the feature transform never reads those).
+    parallel::forRange(
+        0, n,
+        [&](std::size_t b, std::size_t e) {
+          for (std::size_t p = b; p < e; ++p)
+            if (!ws.pinned[p]) {
+              ws.dist[p] = kFar;
+              ws.source[p] = none;
+            }
+        },
+        1 << 14);
+  }
 
   // Pass 4: free points diagonal to a pinned point start from the nearest of their 26 neighbours' closest
   // points. The sweeps exchange closest points between face neighbours only, and where the surface runs
@@ -196,7 +305,7 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   // too far.
   // (Skipped, as an empty loop, for the feature-transform fill, which polishes those points itself.)
   const SurfacePoint* pts = ws.sources.data();
-  parallel::forEach(0, seedDiagonal ? std::size_t(shape.nz) : 0, [&](std::size_t k) {
+  parallel::forEach(0, forSweeps ? std::size_t(shape.nz) : 0, [&](std::size_t k) {
     const int kk = int(k);
     for (int j = 0; j < shape.ny; ++j) {
       bool near = false;
@@ -232,7 +341,7 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   Identification id;
   id.pinned = total;
   id.hasSurface = total > 0;
-  id.anyInside = n > 0 && inside(phi[0]);
+  id.anyInside = n > 0 && inside(phiOf(0));
   return id;
 }
 

@@ -28,7 +28,7 @@ struct SurfacePoint {
   glm::vec3 p{0.0f};
   float radius = 0.0f;  // 0: no reliable normal, plain distance to p
   glm::vec3 n{0.0f};
-  float pad = 0.0f;
+  float dist = 0.0f;  // the identified distance of the pinned point this sample belongs to
 };
 
 // Squared distance (cells^2) from lattice point x to the sample's tangent disc.
@@ -43,11 +43,17 @@ inline float distance2(const SurfacePoint& s, const glm::vec3& x) {
 
 struct Workspace {
   GridShape shape;
-  std::vector<float>
-      phi;  // +: inside the liquid, -/0: outside (density - threshold, sign-flipped for bubbles)
-  std::vector<float> dist;  // unsigned distance to the surface, kFar where unknown
-  std::vector<std::int32_t>
-      source;  // index into `sources` of the point's closest surface point, none() = none
+  // +: inside the liquid, -/0: outside (density - threshold, sign-flipped for bubbles). Written only when
+  // identifying for the sweeps (the feature transform needs only the sign: `inside`).
+  std::vector<float> phi;
+  std::vector<std::uint8_t>
+      inside;  // 1 where phi > 0; written only when identifying for the feature transform
+  // unsigned distance to the surface, kFar where unknown (the sweeps' field; not written for the feature
+  // transform, which takes the pinned distances from SurfacePoint::dist)
+  std::vector<float> dist;
+  // index into `sources` of the point's closest surface point, none() = none (for the feature transform:
+  // written at pinned points only)
+  std::vector<std::int32_t> source;
   std::vector<std::uint8_t> pinned;  // 1: set by identification, never changed by the fill
   std::vector<SurfacePoint>
       sources;                  // surface samples of the pinned points (lattice coordinates), flat order,
@@ -55,17 +61,32 @@ struct Workspace {
   std::size_t sourceCount = 0;  // samples before the sentinel
   std::int32_t none() const { return std::int32_t(sourceCount); }
   std::vector<std::uint8_t> rowPinned;  // per (j, k) row: 1 if it holds a pinned point
-  std::vector<std::size_t> sliceCount;  // per z-slice pinned counts, then their exclusive prefix sums
+  std::vector<std::size_t> sliceCount;  // per z-slice: index of its first sample in `sources`; then the total
+  // Identification's per-slice staging (capacity kept across frames): samples and flat indices of the
+  // slice's pinned points in flat order, and the slice's first non-finite density (or SIZE_MAX).
+  std::vector<std::vector<SurfacePoint>> sliceSamples;
+  std::vector<std::vector<std::uint32_t>> slicePoints;
+  std::vector<std::size_t> sliceBad;
+
+  // Sizes phi (sweeps) or inside (feature transform) for the current shape; the other is left as it is.
+  void prepareFor(bool sweeps) {
+    if (sweeps)
+      phi.resize(shape.count());
+    else
+      inside.resize(shape.count());
+  }
 
   void prepare(const GridShape& s) {
     shape = s;
     const std::size_t n = s.count();
-    phi.resize(n);
     dist.resize(n);
     source.resize(n);
     pinned.resize(n);
     rowPinned.resize(std::size_t(s.ny) * std::size_t(s.nz));
     sliceCount.resize(std::size_t(s.nz) + 1);
+    sliceSamples.resize(std::size_t(s.nz));
+    slicePoints.resize(std::size_t(s.nz));
+    sliceBad.resize(std::size_t(s.nz));
   }
 };
 
