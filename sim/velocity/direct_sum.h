@@ -94,8 +94,8 @@ EDDY_ALWAYS_INLINE glm::vec3 sumVelocityGradient(const SourceView& p, float ax, 
     gyz += cy * lz;
   }
   // (s x r) r_b L summed above; s x e_x = (0, sz, -sy), s x e_y = (-sz, 0, sx), s x e_z = (sy, -sx, 0) times
-  // K from the sums of s K. Every pair's field is divergence-free (div (K s x r) = K' r.(s x r) / |r| = 0), so
-  // the trace is zero and du_z/dz = -(du_x/dx + du_y/dy).
+  // K from the sums of s K. Every pair's field is divergence-free (div (K s x r) = K' r.(s x r) / |r| = 0),
+  // so the trace is zero and du_z/dz = -(du_x/dx + du_y/dy).
   gyx += az_;
   gzx -= ay_;
   gxy -= az_;

@@ -39,6 +39,7 @@ struct Index {
   std::array<std::array<int, 3>, S> n{};
   std::array<int, S> order{}, axis{}, prev{}, prev2{};  // n = prev + e_axis; prev2 = prev - e_axis (S: none)
   std::array<float, S> coef{}, div{};  // prev's axis component (0 when prev2 is absent); n's axis component
+  std::array<double, S> invDiv{};      // 1 / div (1 for n = 0)
   std::array<std::array<int, 3>, S> plus{};  // index of n + e_a, -1 beyond order P
   int lookup[P + 1][P + 1][P + 1]{};
 
@@ -62,6 +63,7 @@ struct Index {
         plus[i][a] = order[i] < P ? lookup[up[0]][up[1]][up[2]] : -1;
       }
       if (i == 0) {
+        invDiv[i] = 1.0;
         prev[i] = prev2[i] = S;
         continue;
       }
@@ -71,6 +73,7 @@ struct Index {
       axis[i] = ax;
       prev[i] = lookup[p[0]][p[1]][p[2]];
       div[i] = float(m[ax]);
+      invDiv[i] = 1.0 / double(m[ax]);
       coef[i] = float(p[ax]);
       if (p[ax] > 0) {
         auto p2 = p;
@@ -93,7 +96,7 @@ inline constexpr Index<P> kIndex{};
 template <int P, typename T>
 void monomials(const Index<P>& ix, const T y[3], int count, T* out) {
   out[0] = T(1);
-  for (int i = 1; i < count; ++i) out[i] = out[ix.prev[i]] * y[ix.axis[i]] / T(ix.div[i]);
+  for (int i = 1; i < count; ++i) out[i] = out[ix.prev[i]] * (y[ix.axis[i]] * T(ix.invDiv[i]));
 }
 
 constexpr int kLanes = 8;

@@ -2,9 +2,10 @@
 // evaluated at the vortons, at 1 and 2 threads (real time). Args: N, threads, core (0 Rosenhead-Moore,
 // 1 Gaussian), gradient (0/1) [, theta x 100 for the treecode]. Counters: pairs_per_s (direct), error =
 // relative RMS velocity error against the direct sum on a 1000-target subsample (treecode, computed once per
-// setting), build_ms / near / far (treecode: tree build time, mean vortons summed directly and cells used
-// whole per target). BM_TreecodeGrid65 is the article's point: 5e4 vortons evaluated on a 65^3 grid of
-// points.
+// setting), build_ms / near / far (treecode: tree build time, mean vortons summed directly per target, mean
+// M2L translations per target leaf along its path from the root). BM_TreecodeSmooth: the same positions with
+// smooth divergence-free vorticity. BM_TreecodeGrid65 is the article's point: 5e4 vortons evaluated on a 65^3
+// grid of points.
 #include <cmath>
 #include <map>
 #include <random>
@@ -21,10 +22,16 @@ namespace {
 
 using namespace eddy;
 
-const Vortons& blob(int n) {
-  static std::map<int, Vortons> cache;
-  auto it = cache.find(n);
-  if (it == cache.end()) it = cache.emplace(n, eddy::testing::randomVortonBlob(n, 42)).first;
+// n vortons: white-noise vorticity (field 0, a multipole method's worst case) or smooth (field 1).
+const Vortons& blob(int n, int field = 0) {
+  static std::map<std::pair<int, int>, Vortons> cache;
+  auto it = cache.find({n, field});
+  if (it == cache.end()) {
+    it = cache
+             .emplace(std::pair{n, field}, field == 0 ? eddy::testing::randomVortonBlob(n, 42)
+                                                      : eddy::testing::smoothVortonBlob(n, 42))
+             .first;
+  }
   return it->second;
 }
 
@@ -55,10 +62,10 @@ void BM_Direct(benchmark::State& state) {
 }
 
 // Relative RMS error of the treecode velocity against the direct sum on every (n/1000)-th vorton.
-double treecodeError(int n, CoreKind core, float theta, std::span<const glm::vec3> treeVelocity,
+double treecodeError(int n, int field, CoreKind core, float theta, std::span<const glm::vec3> treeVelocity,
                      std::span<const glm::vec3> at) {
-  static std::map<std::tuple<int, int, float, std::size_t>, double> cache;
-  const auto key = std::make_tuple(n, int(core), theta, at.size());
+  static std::map<std::tuple<int, int, int, float, std::size_t>, double> cache;
+  const auto key = std::make_tuple(n, field, int(core), theta, at.size());
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   const std::size_t stride = std::max<std::size_t>(1, at.size() / 1000);
   std::vector<glm::vec3> sample, ref, tree;
@@ -69,7 +76,7 @@ double treecodeError(int n, CoreKind core, float theta, std::span<const glm::vec
   ref.resize(sample.size());
   DirectSolver d;
   d.configure(options(core));
-  d.computeVelocity(blob(n), sample, ref);
+  d.computeVelocity(blob(n, field), sample, ref);
   double num = 0, den = 0;
   for (std::size_t i = 0; i < sample.size(); ++i) {
     const glm::dvec3 e = glm::dvec3(tree[i]) - glm::dvec3(ref[i]);
@@ -79,9 +86,9 @@ double treecodeError(int n, CoreKind core, float theta, std::span<const glm::vec
   return cache[key] = std::sqrt(num / den);
 }
 
-void runTreecode(benchmark::State& state, int n, std::span<const glm::vec3> at, CoreKind core,
+void runTreecode(benchmark::State& state, int n, int field, std::span<const glm::vec3> at, CoreKind core,
                  bool withGradient, float theta) {
-  const Vortons& v = blob(n);
+  const Vortons& v = blob(n, field);
   TreecodeSolver solver;
   solver.configure(options(core, theta));
   std::vector<glm::vec3> u(at.size());
@@ -92,7 +99,7 @@ void runTreecode(benchmark::State& state, int n, std::span<const glm::vec3> at, 
     benchmark::DoNotOptimize(u.data());
     build += solver.stats().buildMs;
   }
-  state.counters["error"] = treecodeError(n, core, theta, u, at);
+  state.counters["error"] = treecodeError(n, field, core, theta, u, at);
   state.counters["build_ms"] = build / double(state.iterations());
   state.counters["near"] = solver.stats().nearPerTarget;
   state.counters["far"] = solver.stats().farPerTarget;
@@ -103,7 +110,15 @@ void BM_Treecode(benchmark::State& state) {
   const int n = int(state.range(0));
   parallel::setThreadCount(int(state.range(1)));
   const float theta = state.range(4) > 0 ? float(state.range(4)) / 100.0f : VelocityOptions{}.theta;
-  runTreecode(state, n, blob(n).position, CoreKind(state.range(2)), state.range(3) != 0, theta);
+  runTreecode(state, n, 0, blob(n).position, CoreKind(state.range(2)), state.range(3) != 0, theta);
+}
+
+// The same on smooth vorticity (Rosenhead-Moore). Args: N, threads, gradient, theta x 100 (0: default).
+void BM_TreecodeSmooth(benchmark::State& state) {
+  const int n = int(state.range(0));
+  parallel::setThreadCount(int(state.range(1)));
+  const float theta = state.range(3) > 0 ? float(state.range(3)) / 100.0f : VelocityOptions{}.theta;
+  runTreecode(state, n, 1, blob(n, 1).position, CoreKind::RosenheadMoore, state.range(2) != 0, theta);
 }
 
 void BM_TreecodeGrid65(benchmark::State& state) {
@@ -115,7 +130,7 @@ void BM_TreecodeGrid65(benchmark::State& state) {
       for (int j = 0; j < m; ++j)
         for (int i = 0; i < m; ++i) grid.push_back((glm::vec3(i, j, k) / float(m - 1) - 0.5f) * 1.1f);
   }
-  runTreecode(state, n, grid, CoreKind(state.range(1)), false, VelocityOptions{}.theta);
+  runTreecode(state, n, 0, grid, CoreKind(state.range(1)), false, VelocityOptions{}.theta);
 }
 
 void directArgs(benchmark::internal::Benchmark* b) {
@@ -139,6 +154,11 @@ void treecodeArgs(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Direct)->Apply(directArgs)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
 BENCHMARK(BM_Treecode)->Apply(treecodeArgs)->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+BENCHMARK(BM_TreecodeSmooth)
+    ->ArgsProduct({{50000, 100000}, {1, 2}, {0, 1}, {0, 70, 80}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.3);
 BENCHMARK(BM_TreecodeGrid65)->ArgsProduct({{1, 2}, {0, 1}})->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace

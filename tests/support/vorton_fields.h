@@ -27,4 +27,28 @@ inline Vortons randomVortonBlob(int n, std::uint32_t seed, glm::vec3 center = gl
   return v;
 }
 
+// The same positions as randomVortonBlob with smooth, divergence-free vorticity: four Fourier modes
+// a_m cos(k_m . x + phase_m) with a_m perpendicular to k_m and |k_m| = 2 pi / 0.4 m (a field a multipole
+// method sees as it sees a simulation's, where white noise is its worst case).
+inline Vortons smoothVortonBlob(int n, std::uint32_t seed, glm::vec3 center = glm::vec3(0.0f)) {
+  Vortons v = randomVortonBlob(n, seed, center);
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  std::uniform_real_distribution<float> phase(0.0f, 6.2831853f);
+  glm::vec3 k[4], a[4];
+  float ph[4];
+  for (int m = 0; m < 4; ++m) {
+    k[m] = glm::normalize(glm::vec3(g(rng), g(rng), g(rng))) * (6.2831853f / 0.4f);
+    const glm::vec3 r(g(rng), g(rng), g(rng));
+    a[m] = r - k[m] * (glm::dot(r, k[m]) / glm::dot(k[m], k[m]));
+    ph[m] = phase(rng);
+  }
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    glm::vec3 w(0.0f);
+    for (int m = 0; m < 4; ++m) w += a[m] * std::cos(glm::dot(k[m], v.position[i] - center) + ph[m]);
+    v.vorticity[i] = w;
+  }
+  return v;
+}
+
 }  // namespace eddy::testing
