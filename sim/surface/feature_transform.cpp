@@ -24,7 +24,9 @@ constexpr int kTile = 128;
 // Band flags are kept per segment of kSeg x-columns of a row (kTile is a multiple): a narrow band touches
 // only the segments near the surface, not whole rows.
 constexpr int kSeg = 16;
-static_assert(kTile % kSeg == 0 && kSeg % 4 == 0);
+// Columns whose lower envelopes are built in lockstep (independent dependency chains).
+constexpr int kLanes = 4;
+static_assert(kTile % kSeg == 0 && kSeg % 4 == 0 && kSeg % kLanes == 0);
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 void ensure(FeatureTransform::Scratch& s, int n) {
@@ -37,8 +39,10 @@ void ensure(FeatureTransform::Scratch& s, int n) {
   }
   if (s.rows.size() < std::size_t(n)) {
     s.rows.resize(std::size_t(n));
-    s.stack.resize(std::size_t(n));
+    s.stack.resize(std::size_t(kLanes) * (std::size_t(n) + 1));
+    s.cand.resize(std::size_t(kLanes) * (std::size_t(n) + 1));
     s.start.resize(std::size_t(n) + 1);
+    s.owner.resize(std::size_t(n) + 1);
     s.slots.resize(std::size_t(n));
     s.slotAt.resize(std::size_t(n));
   }
@@ -183,6 +187,106 @@ void windowSegment(FeatureTransform::Scratch& s, const int* slotAt, int n, int c
   }
 }
 
+// Lower envelopes of the parabolas (x - q)^2 + f(q) of `lanes` (<= kLanes) adjacent columns [cb, cb + lanes)
+// of a gathered tile over its `used` gathered rows s.slots[0..used) (ascending q), written to the tile's
+// output (positions q with of[q * flagStride] set, or all where allOut). A parabola is dropped when the new
+// one is below it over its whole interval (the classic test s <= cut[top]); the intersection s = num / den
+// is compared by cross-multiplying with the top's interval end (den > 0, exact in double for integer
+// heights). The columns advance in lockstep, one push or pop per column and step, branch-free (the pop
+// loop's data-dependent exit cost about one mispredicted branch per parabola), so their dependency chains
+// overlap; the result is the sequential algorithm's, stack for stack.
+void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int used, const std::uint8_t* of,
+                     std::size_t flagStride, bool allOut, float limit2, std::int32_t none) {
+  using Parabola = FeatureTransform::Parabola;
+  const std::size_t span = std::size_t(n) + 1;
+  const int* slots = s.slots.data();
+  int cnt[kLanes], top[kLanes], u[kLanes];
+  Parabola* in[kLanes];
+  Parabola* st[kLanes];
+  for (int l = 0; l < kLanes; ++l) {
+    in[l] = &s.cand[std::size_t(l) * span];
+    st[l] = &s.stack[std::size_t(l) * span];
+    int m = 0;
+    if (l < lanes) {  // the parabolas within reach, compacted (no branch on the height)
+      const std::size_t c = std::size_t(cb + l);
+      for (int k = 0; k < used; ++k) {
+        const int r = slots[k];
+        const float fq = s.height[std::size_t(r) * kTile + c];
+        const int q = s.rows[std::size_t(r)];
+        const double qd = double(q);
+        in[l][m] = Parabola{double(fq) + qd * qd, 0.0, 0.0, q, s.feature[std::size_t(r) * kTile + c]};
+        m += fq <= limit2;  // no feature (inf), or one that cannot bring any point into the band
+      }
+    }
+    cnt[l] = m;
+    if (m > 0) {
+      st[l][0] = Parabola{in[l][0].lifted, -1.0, 0.0, in[l][0].q, in[l][0].f};  // interval from -infinity
+      top[l] = 0;
+      u[l] = 1;
+    } else {
+      st[l][0] = Parabola{0.0, -1.0, 0.0, 0, 0};  // never read back
+      top[l] = 0;
+      u[l] = 0;
+    }
+  }
+  for (;;) {
+    int active = 0;
+#pragma GCC unroll 4
+    for (int l = 0; l < kLanes; ++l) {
+      const int t = top[l], v = u[l];
+      const int act = v < cnt[l];
+      active |= act;
+      const Parabola& a = st[l][t];
+      const Parabola& c = in[l][v];  // v <= cnt <= n: in bounds
+      const double num = c.lifted - a.lifted, den = 2.0 * (double(c.q) - double(a.q));
+      const int pop = int(t > 0) & int(num * a.den <= a.num * den);
+      st[l][t + 1] = Parabola{c.lifted, num, den, c.q, c.f};  // pushed, or garbage above the new top
+      top[l] = t + act * (1 - 2 * pop);
+      u[l] = v + (act & (pop ^ 1));
+    }
+    if (!active) break;
+  }
+  int* start = s.start.data();
+  int* owner = s.owner.data();
+  for (int l = 0; l < lanes; ++l) {
+    const int c = cb + l;
+    float* oh = &s.outHeight[std::size_t(c)];
+    std::int32_t* ofe = &s.outFeature[std::size_t(c)];
+    if (cnt[l] == 0) {
+      for (int q = 0; q < n; ++q) {
+        oh[std::size_t(q) * kTile] = kInf;
+        ofe[std::size_t(q) * kTile] = none;
+      }
+      continue;
+    }
+    const Parabola* e = st[l];
+    const int T = top[l];
+    // Each parabola owns the positions q > its interval's left end (ties stay with the earlier one): the
+    // first is floor(x) + 1 = trunc(x + 1) for x clamped to [-1, n - 1] (exact: x = num / den is an integer
+    // or at least 1 / den from one). Owner of q: the last parabola starting at or before it (prefix
+    // maximum), so the fill has no per-parabola loop.
+    for (int q = 0; q < n; ++q) owner[q] = 0;
+    for (int k = 1; k <= T; ++k) {
+      const double x = std::min(std::max(e[k].num / e[k].den, -1.0), double(n - 1));
+      start[k] = int(x + 1.0);
+    }
+    for (int k = 1; k <= T; ++k) owner[start[k]] = k;  // ascending k: the later of equal starts wins
+    int m = 0;
+    const bool open = allOut && !(limit2 < kInf);  // unbounded: every position is written and in reach
+    for (int q = 0; q < n; ++q) {
+      m = std::max(m, owner[q]);
+      if (!open && !of[std::size_t(q) * flagStride]) continue;
+      const Parabola& p = e[m];
+      const double pq = double(p.q);
+      const float d = float(q) - float(p.q);
+      const float hh = d * d + float(p.lifted - pq * pq);  // f(p.q) (exact: integers below 2^24)
+      const bool inReach = open || hh <= limit2;
+      oh[std::size_t(q) * kTile] = inReach ? hh : kInf;
+      ofe[std::size_t(q) * kTile] = inReach ? p.f : none;
+    }
+  }
+}
+
 // One tile of up to kTile adjacent x-columns of a y or z line pass: element (column c, line position q) is
 // at base + c + q * stride. The tile's columns fall in `segs` segments of kSeg; flag (q, g) =
 // flag[q * flagStride + g]. An input segment whose flag is clear holds nothing within reach (it is not
@@ -204,9 +308,7 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
     s.rows[std::size_t(rows)] = q;
     ++rows;
   }
-  FeatureTransform::Parabola* stack = s.stack.data();  // the lower envelope, left to right
-  int* start = s.start.data();                         // first line position each parabola owns
-  int* slots = s.slots.data();                         // gathered rows whose segment flag is set
+  int* slots = s.slots.data();  // gathered rows whose segment flag is set
   for (int g = 0; g < segs; ++g) {
     int used = 0;
     for (int r = 0; r < rows; ++r)
@@ -227,83 +329,9 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
                     limit2, none);
       continue;
     }
-    for (int c = g * kSeg, cEnd = std::min(w, c + kSeg); c < cEnd; ++c) {
-      // Lower envelope of the parabolas (x - q)^2 + f(q) over the non-empty rows, in ascending q; a
-      // parabola is dropped when the new one is below it over its whole interval (the classic test
-      // s <= cut[top]). The intersection s = num / den is compared by cross-multiplying with the top's
-      // interval end (den > 0, exact in double for integer heights): no division on the dependent chain.
-      int top = -1;
-      double topNum = 0.0, topDen = 0.0;  // the top's interval end as a fraction (top > 0)
-      double topLifted = 0.0, topQ = 0.0;
-      for (int u = 0; u < used; ++u) {
-        const int r = slots[u];
-        const float fq = s.height[std::size_t(r) * kTile + std::size_t(c)];
-        if (!(fq <= limit2)) continue;  // no feature, or one that cannot bring any point into the band
-        const int q = s.rows[std::size_t(r)];
-        const double qd = double(q), hq = double(fq) + qd * qd;
-        double num = -1.0, den = 0.0;  // -infinity
-        while (top >= 0) {
-          num = hq - topLifted;
-          den = 2.0 * (qd - topQ);
-          if (top == 0 || num * topDen > topNum * den) break;  // s > from[top]: keep it
-          --top;
-          const FeatureTransform::Parabola& t = stack[top];
-          topNum = t.num;
-          topDen = t.den;
-          topLifted = t.lifted;
-          topQ = double(t.q);
-          num = -1.0;
-          den = 0.0;
-        }
-        ++top;
-        stack[top] = FeatureTransform::Parabola{hq, num, den, q, r};
-        topNum = num;
-        topDen = den;
-        topLifted = hq;
-        topQ = qd;
-      }
-      float* oh = &s.outHeight[std::size_t(c)];
-      std::int32_t* ofe = &s.outFeature[std::size_t(c)];
-      if (top < 0) {
-        for (int q = 0; q < n; ++q) {
-          oh[std::size_t(q) * kTile] = kInf;
-          ofe[std::size_t(q) * kTile] = none;
-        }
-        continue;
-      }
-      // Each parabola owns the positions q > its interval's left end (ties stay with the earlier one): the
-      // first is floor(s) + 1, exact in double for integer heights (|s| < 2^31, denominators < 2^32).
-      start[0] = 0;
-      for (int e = 1; e <= top; ++e) {
-        const double x = stack[e].num / stack[e].den;
-        start[e] = x < 0.0 ? 0 : x >= double(n) ? n : int(std::floor(x)) + 1;
-      }
-      start[top + 1] = n;
-      if (allOut && !(limit2 < kInf)) {  // unbounded: every position is written and in reach
-        for (int e = 0; e <= top; ++e) {
-          const float v = float(stack[e].q), a = s.height[std::size_t(stack[e].r) * kTile + std::size_t(c)];
-          const std::int32_t f = s.feature[std::size_t(stack[e].r) * kTile + std::size_t(c)];
-          for (int q = start[e], end = start[e + 1]; q < end; ++q) {
-            const float d = float(q) - v;
-            oh[std::size_t(q) * kTile] = d * d + a;
-            ofe[std::size_t(q) * kTile] = f;
-          }
-        }
-        continue;
-      }
-      for (int e = 0; e <= top; ++e) {
-        const float v = float(stack[e].q), a = s.height[std::size_t(stack[e].r) * kTile + std::size_t(c)];
-        const std::int32_t f = s.feature[std::size_t(stack[e].r) * kTile + std::size_t(c)];
-        for (int q = start[e], end = start[e + 1]; q < end; ++q) {
-          if (!allOut && !of[std::size_t(q) * flagStride]) continue;
-          const float d = float(q) - v;
-          const float hh = d * d + a;
-          const bool in = hh <= limit2;
-          oh[std::size_t(q) * kTile] = in ? hh : kInf;
-          ofe[std::size_t(q) * kTile] = in ? f : none;
-        }
-      }
-    }
+    const int c0 = g * kSeg, c1 = std::min(w, c0 + kSeg);
+    for (int cb = c0; cb < c1; cb += kLanes)
+      envelopeColumns(s, cb, std::min(kLanes, c1 - cb), n, used, of, flagStride, allOut, limit2, none);
   }
   for (int q = 0; q < n; ++q) {
     const std::uint8_t* f = outFlag + std::size_t(q) * flagStride;

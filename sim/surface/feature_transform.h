@@ -21,15 +21,17 @@
 // Accuracy (tests/surface, 64^3 and 96^3 analytic shapes): within 3 h max <= 0.21 h, mean <= 0.016 h; whole
 // grid mean <= 0.031 h. Cost: O(N), no iterations — the x pass (straight fills between consecutive pinned
 // points of a row), the y and z passes (gathering up to 128 x columns at a time, so every strided access is
-// a contiguous run of up to 512 bytes; the envelope's interval ends are turned into integer start positions
-// once, then filled; the band's window minimum is branch-free over 4 columns), and one output pass
+// a contiguous run of up to 512 bytes; the envelopes of 4 columns are built in lockstep, one branch-free
+// push or pop per column and step, their interval ends turned into integer start positions once and the
+// owner of each position found by a prefix maximum; the band's window minimum is branch-free over 4
+// columns), and one output pass
 // (tangent-disc distances 4 points at a time, the polish only for directions whose features differ). On the
-// 2-core box, 1 thread, 6-blob field: ~16 ns per point at 128^3 unbounded (27 before), ~4.6 ns in a 4-cell
-// band (11.5 before); docs/benchmarks-surface.md has the phase split. With a finite band, only segments of
-// 16 x-columns of a row within reach of a pinned point (a flag per segment and pass, dilated one cell
-// beyond the reach so every face neighbour of a reached point is written) are read or written; the others
-// cost one store per point. Buffers (8 bytes per point, segment flags, per-thread line scratch) grow only,
-// so per-frame use at a fixed grid size allocates nothing.
+// 2-core box, 1 thread, 6-blob field: ~14 ns per point (fill) at 128^3 unbounded (16 before the lockstep
+// envelope), ~4.7 ns in a 4-cell band; docs/benchmarks-surface.md has the phase split. With a finite band,
+// only segments of 16 x-columns of a row within reach of a pinned point (a flag per segment and pass, dilated
+// one cell beyond the reach so every face neighbour of a reached point is written) are read or written; the
+// others cost one store per point. Buffers (8 bytes per point, segment flags, per-thread line scratch) grow
+// only, so per-frame use at a fixed grid size allocates nothing.
 #pragma once
 
 #include <cstddef>
@@ -65,7 +67,8 @@ class FeatureTransform {
   struct Parabola {   // one parabola of a lower envelope
     double lifted;    // f(q) + q^2
     double num, den;  // left end of its interval, num / den (den > 0; the first: -1 / 0)
-    int q, r;         // line position, gathered row
+    int q;            // line position
+    std::int32_t f;   // its feature
   };
   struct Scratch {  // one line tile: gathered input, lower envelope, output
     std::vector<float> height;
@@ -73,8 +76,10 @@ class FeatureTransform {
     std::vector<float> outHeight;
     std::vector<std::int32_t> outFeature;
     std::vector<int> rows;        // non-empty input rows of the tile, ascending
-    std::vector<Parabola> stack;  // envelope
+    std::vector<Parabola> stack;  // envelopes of kLanes columns, n + 1 each
+    std::vector<Parabola> cand;   // their input parabolas, compacted
     std::vector<int> start;       // envelope: first line position each parabola owns
+    std::vector<int> owner;       // envelope: parabola owning each line position
     std::vector<int> slots;       // gathered rows of one segment
     std::vector<int> slotAt;      // window pass: gathered row of each line position, -1 none
     std::vector<float> rowD2;     // output: squared distance per point of one row

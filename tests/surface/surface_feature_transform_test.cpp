@@ -3,6 +3,7 @@
 // multiple of the segment, the band's window minimum against the envelope, and buffers reused across frames
 // with different shapes, surfaces and bands.
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -162,6 +163,35 @@ TEST(FeatureTransformBand, WindowMinimumEqualsEnvelope) {
       b.fill(ws, band, band, g.spacing, envelope.data());
       EXPECT_EQ(std::memcmp(window.data(), envelope.data(), window.size() * sizeof(float)), 0) << band;
     }
+  }
+}
+
+// The lockstep envelope (kLanes columns per step, branch-free push/pop) against the window minimum taken
+// over the whole line (a brute-force minimum): scattered single-voxel drops on odd-sized grids give lines
+// with no, one or a few parabolas, columns with different stack depths in one lockstep group, and segment
+// tails of fewer than 4 columns. The band covers the whole grid, so every position is in reach.
+TEST(FeatureTransformBand, LockstepEnvelopeEqualsBruteForceMinimum) {
+  for (const GridGeometry& g : {box(37, 29, 23), box(7, 45, 19), box(131, 6, 9)}) {
+    UniformGrid<float> density(g);
+    std::uint32_t rng = 12345u;
+    for (std::size_t p = 0; p < density.size(); ++p) {
+      rng = rng * 1664525u + 1013904223u;
+      density[p] = (rng >> 8) % 1000u < 4u ? 0.9f : 0.1f;  // ~0.4 % of the points: a one-voxel drop
+    }
+    surface::Workspace ws;
+    surface::identifySurface(density, 0.5f, true, ws, false);
+    ASSERT_GT(ws.sourceCount, 0u);
+    const float band = 200.0f;  // reach beyond every grid diagonal here
+    std::vector<float> brute(density.size()), envelope(density.size());
+    surface::FeatureTransform a, b;
+    a.maxWindow = 1000;  // window minimum over whole lines
+    b.maxWindow = 0;     // always the envelope
+    a.fill(ws, band, band, g.spacing, brute.data());
+    b.fill(ws, band, band, g.spacing, envelope.data());
+    EXPECT_EQ(std::memcmp(brute.data(), envelope.data(), brute.size() * sizeof(float)), 0) << g.shape.nx;
+    std::vector<float> open(density.size());  // unbounded: the envelope's open path, same distances
+    b.fill(ws, kInf, band, g.spacing, open.data());
+    EXPECT_EQ(std::memcmp(open.data(), envelope.data(), open.size() * sizeof(float)), 0) << g.shape.nx;
   }
 }
 
