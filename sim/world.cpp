@@ -12,6 +12,7 @@
 #include "sim/dynamics/vorticity_rate.h"
 #include "sim/emitters.h"
 #include "sim/tracer_advection.h"
+#include "sim/velocity/poisson_solver.h"
 
 namespace eddy {
 
@@ -22,6 +23,7 @@ struct World::Settings {
   float tracerSpacing;
   std::string solver;
   VelocityOptions velocity;
+  double gridFactor;  // poisson: h / delta of the automatic spacing
   VorticitySettings vorticity;
   float kernelScale;
   bool fixedGrid;
@@ -55,6 +57,10 @@ void World::declareParameters(ParameterSet& p) {
   p.declareInt("velocity.leaf_size", 16, 1, 1024, "vortons", "Treecode: most vortons in a leaf cell.");
   p.declareReal("velocity.grid_spacing", 0.0, 0.0, 10.0, "m",
                 "Poisson solver cell size; 0 picks it from the vortons' core radii.");
+  p.declareReal("velocity.grid_factor", PoissonSolver::kAutoSpacing, 0.1, 4.0, "",
+                "Poisson cell size in core radii when velocity.grid_spacing is 0: 0.4 keeps even random "
+                "vorticity within 1e-2 of direct; smooth fields (a drop, a ring) stay within 1e-2 near 1.2 "
+                "at a ~25x smaller grid.");
   p.declareChoice("tracers.velocity", "grid", {"grid", "direct"},
                   "How tracers get velocity: grid (the solver fills a velocity grid once per step, sampled "
                   "trilinearly) or direct (the solver at every tracer at every stage).");
@@ -119,6 +125,7 @@ World::Settings World::readSettings() const {
   s.velocity.theta = float(p.real("velocity.theta"));
   s.velocity.leafSize = int(p.integer("velocity.leaf_size"));
   s.velocity.gridSpacing = float(p.real("velocity.grid_spacing"));
+  s.gridFactor = p.real("velocity.grid_factor");
   s.vorticity.stretching = p.flag("vorticity.stretching");
   s.vorticity.baroclinicScale = float(p.real("vorticity.baroclinic"));
   s.vorticity.gravity = p.vec3("fluid.gravity");
@@ -203,19 +210,25 @@ void World::checkFinite(std::span<const glm::vec3> values, const char* stage) co
   }
 }
 
+void World::configureSolver(const Settings& s) {
+  solver_->configure(s.velocity);
+  if (auto* p = dynamic_cast<PoissonSolver*>(solver_.get())) p->setAutoSpacingFactor(s.gridFactor);
+}
+
 void World::computeVelocity(const Settings& s, const Vortons& at) {
   auto scope = profiler_.scope("velocity");
   if (!solver_ || solverName_ != s.solver) {
     solver_ = makeVelocitySolver(s.solver);
     solverName_ = s.solver;
   }
-  solver_->configure(s.velocity);
+  configureSolver(s);
   const bool mid = &at == &midpoint_;
   auto& u = mid ? velocityMid_ : velocity_;
   auto& g = mid ? gradientMid_ : gradient_;
   u.resize(at.size());
   g.resize(at.size());
   solver_->computeVelocity(at, at.position, u, g);
+  latticeAtVortons_ = &at == &vortons_;
   checkFinite(u, "velocity");
 }
 
@@ -318,7 +331,34 @@ void World::tracerVelocityGrid(const Settings& s) {
   for (int k = 0; k < dims[2]; ++k)
     for (int j = 0; j < dims[1]; ++j)
       for (int i = 0; i < dims[0]; ++i) gridPoints_[g.index(i, j, k)] = g.position(i, j, k);
-  solver_->computeVelocity(vortons_, gridPoints_, velocityGrid_.values());
+  // poisson: asking the solver for the whole tracer box would stretch the vortons' lattice (h = 0.4 delta by
+  // default) over it: 20x a vorton solve (2.4 s a step with 2e5 tracers). Instead the grid points inside the
+  // lattice of the solve at x_n that just ran (the end of the previous step) read it directly: no new solve,
+  // the full accuracy. The rest (away from the vortons, where the field is smooth) come from a second
+  // poisson solve on a lattice no finer than the tracer grid (own buffers and cached kernel spectra).
+  // (Should the last solve not be at x_n, e.g. right after a switch from tracers.velocity = direct, every
+  // point takes the second solve.)
+  if (auto* main = dynamic_cast<PoissonSolver*>(solver_.get())) {
+    std::span<glm::vec3> out = velocityGrid_.values();
+    covered_.assign(count, 0);
+    const std::size_t inside = latticeAtVortons_ ? main->sampleLastSolve(gridPoints_, out, covered_) : 0;
+    farPoints_.clear();
+    for (std::size_t i = 0; i < count; ++i)
+      if (!covered_[i]) farPoints_.push_back(gridPoints_[i]);
+    if (inside < count) {
+      if (!tracerSolver_) tracerSolver_ = std::make_unique<PoissonSolver>();
+      VelocityOptions o = s.velocity;
+      o.gridSpacing = std::max({s.velocity.gridSpacing, main->gridSpacing(), h});
+      tracerSolver_->setStencil(4);  // M4': the grid is sampled trilinearly; 3x cheaper, same error here
+      tracerSolver_->configure(o);
+      farVelocity_.resize(farPoints_.size());
+      tracerSolver_->computeVelocity(vortons_, farPoints_, farVelocity_);
+      for (std::size_t i = 0, o2 = 0; i < count; ++i)
+        if (!covered_[i]) out[i] = farVelocity_[o2++];
+    }
+  } else {
+    solver_->computeVelocity(vortons_, gridPoints_, velocityGrid_.values());
+  }
   checkFinite(velocityGrid_.values(), "tracers");
 }
 
@@ -367,7 +407,7 @@ void World::step() {
   const Settings s = readSettings();
   const std::size_t n = vortons_.size();
   if (!solver_ || solverName_ != s.solver || velocity_.size() != n) computeVelocity(s, vortons_);
-  solver_->configure(s.velocity);
+  configureSolver(s);
   const Tableau& tab = s.stages == 3 ? kKutta3 : kMidpoint;
 
   // CFL cap from the velocity and its gradient at the start of the step.
@@ -407,6 +447,7 @@ void World::step() {
     if (!tracersDirect) return;
     auto scope = profiler_.scope("tracers");
     solver_->computeVelocity(sources, positions, out);
+    latticeAtVortons_ = false;
     for (glm::vec3& u : out) u += windT;
     checkFinite(out, "tracers");
   };

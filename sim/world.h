@@ -10,7 +10,9 @@
 // The baroclinic term at every stage samples the density grid splatted at x_n. Tracers move with the
 // solver's velocity evaluated at them at every stage (tracers.velocity = direct), or with a velocity grid the
 // solver fills once per step at x_n (tracers.velocity = grid: the article's hybrid, far cheaper for many
-// tracers).
+// tracers; with poisson its points inside the vortons' lattice read that lattice's solution at x_n, the
+// others come from a second poisson solve no finer than the tracer grid, so the tracers' spread does not
+// inflate the vortons' lattice).
 // Every stage is recorded in the Profiler; a non-finite value stops the step with NonFiniteError naming the
 // stage and step. Parameters are read at the start of every step, so edits take effect on the next one.
 #pragma once
@@ -38,6 +40,8 @@
 #include "sim/vortons.h"
 
 namespace eddy {
+
+class PoissonSolver;
 
 struct StepStats {
   std::int64_t step = 0;
@@ -86,6 +90,7 @@ class World {
   struct Settings;
   Settings readSettings() const;
   void rebuildState();
+  void configureSolver(const Settings& s);
   void computeVelocity(const Settings& s, const Vortons& at);
   void tracerVelocityGrid(const Settings& s);
   void diffuse(const Settings& s, double dt);
@@ -116,6 +121,10 @@ class World {
   std::vector<glm::vec3> gridPoints_;
   std::vector<float> omegaMagnitude_;
   std::unique_ptr<VelocitySolver> solver_;
+  std::unique_ptr<PoissonSolver> tracerSolver_;  // poisson only: the tracer grid points off the main lattice
+  bool latticeAtVortons_ = false;  // solver_'s last solve was at vortons_ (its lattice is x_n's velocity)
+  std::vector<std::uint8_t> covered_;
+  std::vector<glm::vec3> farPoints_, farVelocity_;
   std::string solverName_;
   DensitySplatter splatter_;
   UniformGrid<float> density_, sdf_;

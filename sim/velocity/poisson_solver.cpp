@@ -32,9 +32,12 @@ constexpr int kLanes = 16;  // transforms run on 16 independent lines at once: t
 #define EDDY_FFT_CLONES
 #endif
 
-EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict ii, float* __restrict orr,
-                           float* __restrict oi, int n, int L, int p, const float* twr, const float* twi,
-                           int w) {
+// W > 0: exactly W lanes, a compile-time trip count (GCC's -O2 vectorizes only such loops); W = 0: w lanes.
+template <int W>
+[[gnu::always_inline]] inline void stageBody(const float* __restrict ir, const float* __restrict ii,
+                                             float* __restrict orr, float* __restrict oi, int n, int L, int p,
+                                             const float* twr, const float* twi, int lanes) {
+  const int w = W > 0 ? W : lanes;
   const int r = n / (L * p);
   for (int s = 0; s < r; ++s) {
     for (int j = 0; j < L; ++j) {
@@ -44,6 +47,7 @@ EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict i
       const std::size_t out0 = std::size_t(s * L * p + j) * w, dOut = std::size_t(L) * w;
       if (p == 2) {
         const float wr = tr[0], wi = ti[0];
+#pragma GCC ivdep
         for (int b = 0; b < w; ++b) {
           const float ar = ir[in0 + b], ai = ii[in0 + b];
           const float xr = ir[in0 + dIn + b], xi = ii[in0 + dIn + b];
@@ -55,6 +59,7 @@ EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict i
         }
       } else if (p == 4) {
         const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1], w3r = tr[2], w3i = ti[2];
+#pragma GCC ivdep
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
@@ -77,6 +82,7 @@ EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict i
       } else if (p == 3) {
         const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1];
         constexpr float c = -0.5f, sn = -0.86602540378443864676f;  // exp(-2 pi i / 3)
+#pragma GCC ivdep
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
@@ -98,6 +104,7 @@ EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict i
         constexpr float c1 = 0.30901699437494742f,
                         c2 = -0.80901699437494742f;                            // cos(2 pi / 5), cos(4 pi / 5)
         constexpr float s1 = 0.95105651629515357f, s2 = 0.58778525229247313f;  // sin(2 pi / 5), sin(4 pi / 5)
+#pragma GCC ivdep
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
@@ -128,6 +135,16 @@ EDDY_FFT_CLONES void stage(const float* __restrict ir, const float* __restrict i
       }
     }
   }
+}
+
+EDDY_FFT_CLONES void stageFull(const float* __restrict ir, const float* __restrict ii, float* __restrict orr,
+                               float* __restrict oi, int n, int L, int p, const float* twr,
+                               const float* twi) {
+  stageBody<kLanes>(ir, ii, orr, oi, n, L, p, twr, twi, kLanes);
+}
+EDDY_FFT_CLONES void stagePartial(const float* ir, const float* ii, float* orr, float* oi, int n, int L,
+                                  int p, const float* twr, const float* twi, int w) {
+  stageBody<0>(ir, ii, orr, oi, n, L, p, twr, twi, w);
 }
 
 struct Plan {
@@ -164,7 +181,10 @@ struct Plan {
     float *ir = ar, *ii = ai, *orr = br, *oi = bi;
     int L = 1;
     for (std::size_t s = 0; s < radix.size(); ++s) {
-      stage(ir, ii, orr, oi, n, L, radix[s], twr[s].data(), twi[s].data(), w);
+      if (w == kLanes)
+        stageFull(ir, ii, orr, oi, n, L, radix[s], twr[s].data(), twi[s].data());
+      else
+        stagePartial(ir, ii, orr, oi, n, L, radix[s], twr[s].data(), twi[s].data(), w);
       std::swap(ir, orr);
       std::swap(ii, oi);
       L *= radix[s];
@@ -256,7 +276,7 @@ inline int base(float q, int n) {
 struct PoissonFft {
   Plan x, y, z;                     // lengths n0 (complex half of the 2 n0 real line), 2 n1, 2 n2
   std::vector<float> postR, postI;  // exp(-i pi k / n0), k = 0 .. n0: the real-FFT split twiddles
-  tbb::enumerable_thread_specific<std::vector<float>> scratch;
+  tbb::enumerable_thread_specific<std::vector<float>> scratch, zScratch;
   std::size_t scratchLen = 0;  // floats in each of the 4 scratch arrays
   int n[3] = {0, 0, 0};
 
@@ -270,34 +290,48 @@ struct PoissonFft {
   // reads the first `readN` elements (the rest are known to be zero), writes back the first `writeN`.
   void axis(const Plan& plan, float* re, float* im, std::size_t base, std::size_t stride, int w, int readN,
             int writeN, bool inverse) {
+    if (w == kLanes)
+      axisT<kLanes>(plan, re, im, base, stride, w, readN, writeN, inverse);
+    else
+      axisT<0>(plan, re, im, base, stride, w, readN, writeN, inverse);
+  }
+  // W > 0: exactly W lanes, a compile-time trip count, so the copies vectorize at -O2 (W = 0: `lanes`).
+  template <int W>
+  void axisT(const Plan& plan, float* re, float* im, std::size_t base, std::size_t stride, int lanes,
+             int readN, int writeN, bool inverse) {
+    // w lanes are copied; all kLanes are transformed (the unused ones hold zeros), so a partial batch still
+    // runs the vectorized butterflies.
+    const int w = W > 0 ? W : lanes;
+    constexpr int L = kLanes;
     float* s = local();
     float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
     for (int e = 0; e < plan.n; ++e) {
-      float* dr = ar + std::size_t(e) * w;
-      float* di = ai + std::size_t(e) * w;
+      float* dr = ar + std::size_t(e) * L;
+      float* di = ai + std::size_t(e) * L;
+      int b0 = 0;
       if (e < readN) {
         const float* srcR = re + base + std::size_t(e) * stride;
         const float* srcI = im + base + std::size_t(e) * stride;
         for (int b = 0; b < w; ++b) dr[b] = srcR[b], di[b] = srcI[b];
-      } else {
-        for (int b = 0; b < w; ++b) dr[b] = 0.0f, di[b] = 0.0f;
+        b0 = w;
       }
+      for (int b = b0; b < L; ++b) dr[b] = 0.0f, di[b] = 0.0f;
     }
-    const bool inB = inverse ? plan.run(ai, ar, bi, br, w) : plan.run(ar, ai, br, bi, w);
+    const bool inB = inverse ? plan.run(ai, ar, bi, br, L) : plan.run(ar, ai, br, bi, L);
     const float* rr = inB ? br : ar;
     const float* ri = inB ? bi : ai;
     for (int e = 0; e < writeN; ++e) {
       float* dstR = re + base + std::size_t(e) * stride;
       float* dstI = im + base + std::size_t(e) * stride;
-      for (int b = 0; b < w; ++b) dstR[b] = rr[std::size_t(e) * w + b], dstI[b] = ri[std::size_t(e) * w + b];
+      for (int b = 0; b < w; ++b) dstR[b] = rr[std::size_t(e) * L + b], dstI[b] = ri[std::size_t(e) * L + b];
     }
   }
 
-  // Real-to-complex 3D transform of the doubled grid whose lines (iy < rows, iz < planes) row(iy, iz, out)
-  // writes (2 n0 reals each); every other line is zero. Result: half spectrum in (re, im).
+  // Real-to-complex transform along x of the doubled grid's lines (iy < rows, iz < planes), which
+  // row(iy, iz, out) writes (2 n0 reals each), into the half spectrum (re, im) of row length n0 + 1.
   template <typename Row>
-  void forward(float* re, float* im, int rows, int planes, Row&& row) {
-    const int nx = n[0], My = 2 * n[1], Mz = 2 * n[2];
+  void forwardX(float* re, float* im, int rows, int planes, Row&& row) {
+    const int nx = n[0], My = 2 * n[1];
     const std::size_t sx = std::size_t(nx) + 1;  // half-spectrum row length
     const std::size_t lines = std::size_t(rows) * planes;
     // x: pack each real line as nx complex z_m = x_2m + i x_2m+1, transform, split into X_0 .. X_nx.
@@ -309,18 +343,21 @@ struct PoissonFft {
       for (int b = 0; b < w; ++b) {
         row(int((l0 + b) % rows), int((l0 + b) / rows), br);  // br is free until the transform runs
         for (int m = 0; m < nx; ++m) {
-          ar[std::size_t(m) * w + b] = br[2 * m];
-          ai[std::size_t(m) * w + b] = br[2 * m + 1];
+          ar[std::size_t(m) * kLanes + b] = br[2 * m];
+          ai[std::size_t(m) * kLanes + b] = br[2 * m + 1];
         }
       }
-      const bool inB = x.run(ar, ai, br, bi, w);
+      for (int m = 0; m < nx; ++m)  // unused lanes of a partial batch: zeros, transformed with the rest
+        for (int b = w; b < kLanes; ++b)
+          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
+      const bool inB = x.run(ar, ai, br, bi, kLanes);
       const float* zr = inB ? br : ar;
       const float* zi = inB ? bi : ai;
       for (int b = 0; b < w; ++b) {
         const std::size_t iy = (l0 + b) % rows, iz = (l0 + b) / rows;
         const std::size_t dst = sx * (iy + std::size_t(My) * iz);
         for (int k = 0; k <= nx; ++k) {
-          const std::size_t a = std::size_t(k % nx) * w + b, m = std::size_t((nx - k) % nx) * w + b;
+          const std::size_t a = std::size_t(k % nx) * kLanes + b, m = std::size_t((nx - k) % nx) * kLanes + b;
           const float Ar = zr[a], Ai = zi[a], Br = zr[m], Bi = -zi[m];  // A = Z_k, B = conj Z_(n-k)
           const float Er = 0.5f * (Ar + Br), Ei = 0.5f * (Ai + Bi);     // transform of the even samples
           const float Or = 0.5f * (Ai - Bi), Oi = -0.5f * (Ar - Br);    // of the odd ones: -i (A - B) / 2
@@ -330,70 +367,200 @@ struct PoissonFft {
         }
       }
     });
+  }
+
+  // Real-to-complex 3D transform of a full doubled grid (the kernels) that is even (sy = 1) or odd (sy = -1)
+  // in y and likewise (sz) in z:
+  // line(2 n1 - iy, iz) = sy line(iy, iz), line(iy, 2 n2 - iz) = sz line(iy, iz). The transforms along x and
+  // y are linear, so only lines iy <= n1, iz <= n2 are transformed along x and planes iz <= n2 along y; the
+  // rest are mirrored copies (negation is exact): about the cost of one zero-padded source transform
+  // instead of four.
+  template <typename Row>
+  void forwardSymmetric(float* re, float* im, float sy, float sz, Row&& row) {
+    const int nx = n[0], ny = n[1], nz = n[2], My = 2 * ny, Mz = 2 * nz;
+    const std::size_t sx = std::size_t(nx) + 1, plane = sx * std::size_t(My);
+    forwardX(re, im, ny + 1, nz + 1, row);
+    parallel::forEach(0, std::size_t(nz) + 1, [&](std::size_t iz) {
+      for (int iy = ny + 1; iy < My; ++iy) {
+        const std::size_t dst = sx * std::size_t(iy) + plane * iz,
+                          src = sx * std::size_t(My - iy) + plane * iz;
+        for (std::size_t k = 0; k < sx; ++k) re[dst + k] = sy * re[src + k], im[dst + k] = sy * im[src + k];
+      }
+    });
     const std::size_t chunks = (sx + kLanes - 1) / kLanes;
     auto width = [&](std::size_t t) {
       return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes));
     };
-    // y: planes iz < planes only (the others are zero); rows >= `rows` are zero and not read.
-    parallel::forEach(0, std::size_t(planes) * chunks, [&](std::size_t t) {
-      axis(y, re, im, sx * My * (t / chunks) + (t % chunks) * kLanes, sx, width(t), rows, My, false);
+    parallel::forEach(0, (std::size_t(nz) + 1) * chunks, [&](std::size_t t) {
+      axis(y, re, im, plane * (t / chunks) + (t % chunks) * kLanes, sx, width(t), My, My, false);
     });
-    // z: every column; planes >= `planes` are zero and not read.
+    parallel::forEach(std::size_t(nz) + 1, std::size_t(Mz), [&](std::size_t iz) {
+      const float* src = plane * (std::size_t(Mz) - iz) + re;
+      const float* srcI = plane * (std::size_t(Mz) - iz) + im;
+      float* dst = re + plane * iz;
+      float* dstI = im + plane * iz;
+      for (std::size_t k = 0; k < plane; ++k) dst[k] = sz * src[k], dstI[k] = sz * srcI[k];
+    });
     parallel::forEach(0, std::size_t(My) * chunks, [&](std::size_t t) {
-      axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), planes, Mz, false);
+      axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), Mz, Mz, false);
     });
   }
 
-  // Inverse of forward() (times n0 * 2 n1 * 2 n2), keeping only the n0 x n1 x n2 corner, into `out`.
-  void inverse(float* re, float* im, float* out) {
-    const int nx = n[0], ny = n[1], nz = n[2], My = 2 * ny, Mz = 2 * nz;
-    const std::size_t sx = std::size_t(nx) + 1;
-    const std::size_t chunks = (sx + kLanes - 1) / kLanes;
-    auto width = [&](std::size_t t) {
-      return int(std::min<std::size_t>(kLanes, sx - (t % chunks) * kLanes));
-    };
-    parallel::forEach(0, std::size_t(My) * chunks, [&](std::size_t t) {
-      axis(z, re, im, sx * (t / chunks) + (t % chunks) * kLanes, sx * My, width(t), Mz, nz, true);
-    });
-    parallel::forEach(0, std::size_t(nz) * chunks, [&](std::size_t t) {
-      axis(y, re, im, sx * My * (t / chunks) + (t % chunks) * kLanes, sx, width(t), My, ny, true);
-    });
-    const std::size_t lines = std::size_t(ny) * nz;
-    parallel::forEach(0, (lines + kLanes - 1) / kLanes, [&](std::size_t t) {
-      float* s = local();
-      float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
-      const std::size_t l0 = t * kLanes;
-      const int w = int(std::min<std::size_t>(kLanes, lines - l0));
+  // The fused solve (PoissonSolver::solve): each pass keeps its working set in cache instead of streaming
+  // the whole spectrum once per axis.
+  //  1. forwardPlane: x then y transforms of one z plane iz < n2 of a real n0 x n1 x n2 grid (x fastest) into
+  //     the half spectrum's plane iz (sx x 2 n1), all of it in cache (~160 KB at n = 100).
+  //  3. inversePlane: the inverse y then x transforms of plane iz, keeping the n0 x n1 corner, into `out`.
+  // Lines go through the same x split as forwardX and the same Plan::run as the kernels.
+  void forwardPlane(const float* g, float* re, float* im, int iz) {
+    const int nx = n[0], ny = n[1], My = 2 * ny;
+    const std::size_t sx = std::size_t(nx) + 1, plane = sx * My;
+    float* s = local();
+    float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
+    for (int l0 = 0; l0 < ny; l0 += kLanes) {
+      const int w = std::min(kLanes, ny - l0);
       for (int b = 0; b < w; ++b) {
-        const std::size_t src = sx * ((l0 + b) % ny + std::size_t(My) * ((l0 + b) / ny));
-        for (int k = 0; k < nx; ++k) {
-          const float a = re[src + k], bb = im[src + k], c = re[src + nx - k], d = im[src + nx - k];
-          const float Er = 0.5f * (a + c), Ei = 0.5f * (bb - d);  // (X_k + conj X_(n-k)) / 2
-          const float Dr = 0.5f * (a - c), Di = 0.5f * (bb + d);  // (X_k - conj X_(n-k)) / 2
-          const float cs = postR[std::size_t(k)], sn = -postI[std::size_t(k)];
-          const float Or = Dr * cs - Di * sn, Oi = Dr * sn + Di * cs;  // times exp(+i pi k / n)
-          ar[std::size_t(k) * w + b] = Er - Oi;                        // Z = E + i O
-          ai[std::size_t(k) * w + b] = Ei + Or;
+        const float* src = g + std::size_t(nx) * (std::size_t(l0 + b) + std::size_t(ny) * iz);
+        for (int m = 0; 2 * m < nx; ++m) {  // x_2m + i x_2m+1; the zero half of the doubled line is implicit
+          ar[std::size_t(m) * kLanes + b] = src[2 * m];
+          ai[std::size_t(m) * kLanes + b] = 2 * m + 1 < nx ? src[2 * m + 1] : 0.0f;
         }
+        for (int m = (nx + 1) / 2; m < nx; ++m)
+          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
       }
-      const bool inB = x.run(ai, ar, bi, br, w);
+      for (int m = 0; m < nx; ++m)  // unused lanes of a partial batch: zeros, transformed with the rest
+        for (int b = w; b < kLanes; ++b)
+          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
+      const bool inB = x.run(ar, ai, br, bi, kLanes);
       const float* zr = inB ? br : ar;
       const float* zi = inB ? bi : ai;
       for (int b = 0; b < w; ++b) {
-        float* dst = out + std::size_t(nx) * (l0 + b);
-        for (int m = 0; 2 * m < nx; ++m) {
-          dst[2 * m] = zr[std::size_t(m) * w + b];
-          if (2 * m + 1 < nx) dst[2 * m + 1] = zi[std::size_t(m) * w + b];
+        const std::size_t dst = sx * std::size_t(l0 + b) + plane * std::size_t(iz);
+        for (int k = 0; k <= nx; ++k) {
+          const std::size_t a = std::size_t(k % nx) * kLanes + b, m = std::size_t((nx - k) % nx) * kLanes + b;
+          const float Ar = zr[a], Ai = zi[a], Br = zr[m], Bi = -zi[m];
+          const float Er = 0.5f * (Ar + Br), Ei = 0.5f * (Ai + Bi);
+          const float Or = 0.5f * (Ai - Bi), Oi = -0.5f * (Ar - Br);
+          const float cr = postR[std::size_t(k)], ci = postI[std::size_t(k)];
+          re[dst + k] = Er + cr * Or - ci * Oi;
+          im[dst + k] = Ei + cr * Oi + ci * Or;
         }
       }
-    });
+    }
+    for (std::size_t c0 = 0; c0 < sx; c0 += kLanes)
+      axis(y, re, im, plane * std::size_t(iz) + c0, sx, int(std::min<std::size_t>(kLanes, sx - c0)), ny, My,
+           false);
+  }
+
+  void inversePlane(float* re, float* im, float* out, int iz) {
+    const int nx = n[0], ny = n[1], My = 2 * ny;
+    const std::size_t sx = std::size_t(nx) + 1, plane = sx * My;
+    for (std::size_t c0 = 0; c0 < sx; c0 += kLanes)
+      axis(y, re, im, plane * std::size_t(iz) + c0, sx, int(std::min<std::size_t>(kLanes, sx - c0)), My, ny,
+           true);
+    float* s = local();
+    float *ar = s, *ai = s + scratchLen, *br = s + 2 * scratchLen, *bi = s + 3 * scratchLen;
+    for (int l0 = 0; l0 < ny; l0 += kLanes) {
+      const int w = std::min(kLanes, ny - l0);
+      for (int b = 0; b < w; ++b) {
+        const std::size_t src = sx * std::size_t(l0 + b) + plane * std::size_t(iz);
+        for (int k = 0; k < nx; ++k) {
+          const float a = re[src + k], bb = im[src + k], c = re[src + nx - k], d = im[src + nx - k];
+          const float Er = 0.5f * (a + c), Ei = 0.5f * (bb - d);
+          const float Dr = 0.5f * (a - c), Di = 0.5f * (bb + d);
+          const float cs = postR[std::size_t(k)], sn = -postI[std::size_t(k)];
+          const float Or = Dr * cs - Di * sn, Oi = Dr * sn + Di * cs;
+          ar[std::size_t(k) * kLanes + b] = Er - Oi;
+          ai[std::size_t(k) * kLanes + b] = Ei + Or;
+        }
+      }
+      for (int m = 0; m < nx; ++m)  // unused lanes of a partial batch: zeros, transformed with the rest
+        for (int b = w; b < kLanes; ++b)
+          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
+      const bool inB = x.run(ai, ar, bi, br, kLanes);
+      const float* zr = inB ? br : ar;
+      const float* zi = inB ? bi : ai;
+      for (int b = 0; b < w; ++b) {
+        float* dst = out + std::size_t(nx) * (std::size_t(l0 + b) + std::size_t(ny) * iz);
+        for (int m = 0; 2 * m < nx; ++m) {
+          dst[2 * m] = zr[std::size_t(m) * kLanes + b];
+          if (2 * m + 1 < nx) dst[2 * m + 1] = zi[std::size_t(m) * kLanes + b];
+        }
+      }
+    }
+  }
+
+  //  2. zColumns: for w adjacent columns at `base` (column stride sx * 2 n1) of all three components: the
+  //     forward z transform (planes >= n2 are zero), the curl with the kernel spectra, the inverse z
+  //     transform, and back the first n2 planes only. The columns never leave this thread's scratch.
+  void zColumns(float* const* re, float* const* im, const float* const* kern, std::size_t base, int w) {
+    if (w == kLanes)
+      zColumnsT<kLanes>(re, im, kern, base, w);
+    else
+      zColumnsT<0>(re, im, kern, base, w);
+  }
+  template <int W>
+  void zColumnsT(float* const* re, float* const* im, const float* const* kern, std::size_t base, int lanes) {
+    const int w = W > 0 ? W : lanes;  // lanes copied; all kLanes are transformed, as in axisT
+    constexpr int L = kLanes;
+    const int nz = n[2], Mz = 2 * nz;
+    const std::size_t stride = (std::size_t(n[0]) + 1) * (2 * std::size_t(n[1]));
+    std::vector<float>& sc = zScratch.local();
+    const std::size_t len = std::size_t(Mz) * kLanes;
+    if (sc.size() < 8 * len) sc.resize(8 * len);
+    float* cr[3] = {sc.data(), sc.data() + len, sc.data() + 2 * len};
+    float* ci[3] = {sc.data() + 3 * len, sc.data() + 4 * len, sc.data() + 5 * len};
+    float *tr = sc.data() + 6 * len, *ti = sc.data() + 7 * len;
+    for (int c = 0; c < 3; ++c) {
+      for (int e = 0; e < Mz; ++e) {
+        float* dr = cr[c] + std::size_t(e) * L;
+        float* di = ci[c] + std::size_t(e) * L;
+        int b0 = 0;
+        if (e < nz) {
+          const float* sR = re[c] + base + std::size_t(e) * stride;
+          const float* sI = im[c] + base + std::size_t(e) * stride;
+          for (int b = 0; b < w; ++b) dr[b] = sR[b], di[b] = sI[b];
+          b0 = w;
+        }
+        for (int b = b0; b < L; ++b) dr[b] = 0.0f, di[b] = 0.0f;
+      }
+      if (z.run(cr[c], ci[c], tr, ti, L)) {
+        std::swap(cr[c], tr);
+        std::swap(ci[c], ti);
+      }
+    }
+    // u^ = sum_b (i kappa_b) e_b x S^: the curl of G * S, with G's gradient spectra i kappa_b.
+    for (int e = 0; e < Mz; ++e) {
+      const std::size_t g = base + std::size_t(e) * stride, o = std::size_t(e) * L;
+      const float *k0 = kern[0] + g, *k1 = kern[1] + g, *k2 = kern[2] + g;
+      float *r0 = cr[0] + o, *r1 = cr[1] + o, *r2 = cr[2] + o, *i0 = ci[0] + o, *i1 = ci[1] + o,
+            *i2 = ci[2] + o;
+      for (int b = 0; b < w; ++b) {
+        const float pxr = k1[b] * r2[b] - k2[b] * r1[b], pxi = k1[b] * i2[b] - k2[b] * i1[b];
+        const float pyr = k2[b] * r0[b] - k0[b] * r2[b], pyi = k2[b] * i0[b] - k0[b] * i2[b];
+        const float pzr = k0[b] * r1[b] - k1[b] * r0[b], pzi = k0[b] * i1[b] - k1[b] * i0[b];
+        r0[b] = -pxi, i0[b] = pxr;  // times i
+        r1[b] = -pyi, i1[b] = pyr;
+        r2[b] = -pzi, i2[b] = pzr;
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      const bool inT = z.run(ci[c], cr[c], ti, tr, L);  // inverse: re and im swapped
+      const float* rr = inT ? tr : cr[c];
+      const float* ri = inT ? ti : ci[c];
+      for (int e = 0; e < nz; ++e) {
+        float* dR = re[c] + base + std::size_t(e) * stride;
+        float* dI = im[c] + base + std::size_t(e) * stride;
+        for (int b = 0; b < w; ++b) dR[b] = rr[std::size_t(e) * L + b], dI[b] = ri[std::size_t(e) * L + b];
+      }
+    }
   }
 };
 
 PoissonSolver::PoissonSolver() : fft_(std::make_unique<PoissonFft>()) {}
 PoissonSolver::~PoissonSolver() = default;
 
-void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
+bool PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   PoissonFft& f = *fft_;
   const bool reshape = nx != n_[0] || ny != n_[1] || nz != n_[2];
   if (reshape) {
@@ -406,7 +573,6 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
       grid_[c].resize(real);
       re_[c].resize(spec);
       im_[c].resize(spec);
-      kernel_[c].resize(spec);
     }
     f.x.build(nx);
     f.y.build(2 * ny);
@@ -421,9 +587,22 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   }
   h_ = h;
   delta_ = delta;
-  if (!reshape && h == kernelH_ && delta == kernelDelta_) return;
-  kernelH_ = h;
-  kernelDelta_ = delta;
+  ++calls_;
+  for (KernelSpectra& k : kernels_) {
+    if (k.n[0] == nx && k.n[1] == ny && k.n[2] == nz && k.h == h && k.delta == delta) {
+      k.used = calls_;
+      kernel_ = &k;
+      return false;
+    }
+  }
+  KernelSpectra& entry = kernels_[0].used <= kernels_[1].used ? kernels_[0] : kernels_[1];
+  entry.n[0] = nx;
+  entry.n[1] = ny;
+  entry.n[2] = nz;
+  entry.h = h;
+  entry.delta = delta;
+  entry.used = calls_;
+  kernel_ = &entry;
 
   // Kernel spectra: K_b(d) = dG/dx_b = -d_b h / (4 pi (|d h|^2 + delta^2)^(3/2)) at lattice offset d, laid
   // out periodically on the doubled grid. Offset -n (index n) is never needed between points of the n-point
@@ -431,7 +610,9 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   const double scale = 1.0 / (double(nx) * (2 * ny) * (2 * nz));  // the inverse passes are unnormalized
   const double d2 = double(delta) * delta, hh = h;
   for (int b = 0; b < 3; ++b) {
-    f.forward(re_[0].data(), im_[0].data(), 2 * ny, 2 * nz, [&](int iy, int iz, float* out) {
+    // K_b is odd in its own axis and even in the other two.
+    const float sy = b == 1 ? -1.0f : 1.0f, sz = b == 2 ? -1.0f : 1.0f;
+    f.forwardSymmetric(re_[0].data(), im_[0].data(), sy, sz, [&](int iy, int iz, float* out) {
       const int dy = iy < ny ? iy : iy - 2 * ny, dz = iz < nz ? iz : iz - 2 * nz;
       for (int ix = 0; ix < 2 * nx; ++ix) {
         const int dx = ix < nx ? ix : ix - 2 * nx;
@@ -443,8 +624,9 @@ void PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
             edge || !(q > 0.0) ? 0.0f : float(-comp / (4.0 * std::numbers::pi * q * std::sqrt(q)) * scale);
       }
     });
-    std::copy(im_[0].begin(), im_[0].end(), kernel_[b].begin());
+    entry.k[b].assign(im_[0].begin(), im_[0].end());
   }
+  return true;
 }
 
 template <class Kern>
@@ -466,13 +648,21 @@ void PoissonSolver::splat(const Vortons& s) {
   bucketStart_[0] = 0;
   // Lattice coordinates and strengths packed in bucket order, so the plane loops below stream through memory
   // instead of gathering random vortons (they visit each one S times).
-  packedQ_.resize(n);
+  // The stencil weights too: each vorton is visited by S planes, and the weights cost more than the sums.
+  packedB_.resize(n);
   packedS_.resize(n);
+  packedW_.resize(n * 3 * S);
   parallel::forEach(
       0, n,
       [&](std::size_t o) {
         const std::uint32_t j = order_[o];
-        packedQ_[o] = (s.position[j] - origin_) * invH;
+        const glm::vec3 q = (s.position[j] - origin_) * invH;
+        const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny);
+        float* w = packedW_.data() + o * 3 * S;
+        Kern::weights(q.x - float(bx), w);
+        Kern::weights(q.y - float(by), w + S);
+        Kern::weights(q.z - float(bucket_[j]), w + 2 * S);
+        packedB_[o] = glm::ivec2(bx, by);
         packedS_[o] = s.vorticity[j] * s.volume[j];
       },
       4096);
@@ -490,13 +680,11 @@ void PoissonSolver::splat(const Vortons& s) {
     std::fill(gz, gz + plane, 0.0f);
     for (int c = std::max(lo, k - S / 2); c <= std::min(nz - 1 - S / 2, k + lo); ++c) {
       for (std::uint32_t o = bucketStart_[std::size_t(c)]; o < bucketStart_[std::size_t(c) + 1]; ++o) {
-        const glm::vec3 q = packedQ_[o];
-        const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny);
-        float wx[S], wy[S], wz[S];
-        Kern::weights(q.x - float(bx), wx);
-        Kern::weights(q.y - float(by), wy);
-        Kern::weights(q.z - float(c), wz);
-        const glm::vec3 str = packedS_[o] * wz[k - c + lo];
+        if (packedS_[o] == glm::vec3(0.0f)) continue;  // adds nothing (many vortons carry density only)
+        const int bx = packedB_[o].x, by = packedB_[o].y;
+        const float* wx = packedW_.data() + std::size_t(o) * 3 * S;
+        const float* wy = wx + S;
+        const glm::vec3 str = packedS_[o] * wx[2 * S + k - c + lo];
         for (int b = 0; b < S; ++b) {
           const std::size_t row = std::size_t(nx) * std::size_t(by - lo + b) + std::size_t(bx - lo);
           const glm::vec3 sb = str * wy[b];
@@ -513,7 +701,7 @@ void PoissonSolver::splat(const Vortons& s) {
 
 template <class Kern>
 void PoissonSolver::interpolate(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
-                                std::span<glm::mat3> gradient) const {
+                                std::span<glm::mat3> gradient, std::span<const std::uint32_t> order) const {
   constexpr int S = Kern::S, lo = S / 2 - 1;
   const bool withGradient = !gradient.empty();
   const int nx = n_[0], ny = n_[1], nz = n_[2];
@@ -521,7 +709,8 @@ void PoissonSolver::interpolate(std::span<const glm::vec3> at, std::span<glm::ve
   const float *ux = grid_[0].data(), *uy = grid_[1].data(), *uz = grid_[2].data();
   parallel::forEach(
       0, at.size(),
-      [&](std::size_t i) {
+      [&](std::size_t o) {
+        const std::size_t i = order.empty() ? o : order[o];
         const glm::vec3 q = (at[i] - origin_) * invH;
         const int bx = base<S>(q.x, nx), by = base<S>(q.y, ny), bz = base<S>(q.z, nz);
         float wx[S], wy[S], wz[S];
@@ -576,45 +765,43 @@ void PoissonSolver::interpolate(std::span<const glm::vec3> at, std::span<glm::ve
 void PoissonSolver::solve() {
   PoissonFft& f = *fft_;
   const int nx = n_[0], ny = n_[1], nz = n_[2];
-  for (int c = 0; c < 3; ++c) {
-    const float* g = grid_[c].data();
-    f.forward(re_[c].data(), im_[c].data(), ny, nz, [&](int iy, int iz, float* out) {
-      const float* src = g + std::size_t(nx) * (std::size_t(iy) + std::size_t(ny) * iz);
-      std::copy(src, src + nx, out);
-      std::fill(out + nx, out + 2 * nx, 0.0f);
-    });
-  }
-  // u^ = sum_b (i kappa_b) e_b x S^: the curl of G * S, with G's gradient spectra i kappa_b.
-  const std::size_t spec = re_[0].size();
-  parallel::forRange(
-      0, spec,
-      [&](std::size_t b0, std::size_t e0) {
-        float *r0 = re_[0].data(), *r1 = re_[1].data(), *r2 = re_[2].data();
-        float *i0 = im_[0].data(), *i1 = im_[1].data(), *i2 = im_[2].data();
-        const float *k0 = kernel_[0].data(), *k1 = kernel_[1].data(), *k2 = kernel_[2].data();
-        for (std::size_t i = b0; i < e0; ++i) {
-          const float pxr = k1[i] * r2[i] - k2[i] * r1[i], pxi = k1[i] * i2[i] - k2[i] * i1[i];
-          const float pyr = k2[i] * r0[i] - k0[i] * r2[i], pyi = k2[i] * i0[i] - k0[i] * i2[i];
-          const float pzr = k0[i] * r1[i] - k1[i] * r0[i], pzi = k0[i] * i1[i] - k1[i] * i0[i];
-          r0[i] = -pxi, i0[i] = pxr;  // times i
-          r1[i] = -pyi, i1[i] = pyr;
-          r2[i] = -pzi, i2[i] = pzr;
-        }
-      },
-      8192);
-  for (int c = 0; c < 3; ++c) f.inverse(re_[c].data(), im_[c].data(), grid_[c].data());
+  const std::size_t sx = std::size_t(nx) + 1, chunks = (sx + kLanes - 1) / kLanes;
+  float* re[3] = {re_[0].data(), re_[1].data(), re_[2].data()};
+  float* im[3] = {im_[0].data(), im_[1].data(), im_[2].data()};
+  const float* kern[3] = {kernel_->k[0].data(), kernel_->k[1].data(), kernel_->k[2].data()};
+  // Three passes over the data instead of seven: x and y per plane, z + curl + inverse z per column batch,
+  // inverse y and x per plane. Planes >= nz of the doubled grid are zero on input and not needed on output,
+  // so they are never stored.
+  parallel::forEach(0, 3 * std::size_t(nz), [&](std::size_t t) {
+    const int c = int(t / nz), iz = int(t % nz);
+    f.forwardPlane(grid_[c].data(), re[c], im[c], iz);
+  });
+  parallel::forEach(0, std::size_t(2 * ny) * chunks, [&](std::size_t t) {
+    const std::size_t c0 = (t % chunks) * kLanes;
+    f.zColumns(re, im, kern, sx * (t / chunks) + c0, int(std::min<std::size_t>(kLanes, sx - c0)));
+  });
+  parallel::forEach(0, 3 * std::size_t(nz), [&](std::size_t t) {
+    const int c = int(t / nz), iz = int(t % nz);
+    f.inversePlane(re[c], im[c], grid_[c].data(), iz);
+  });
 }
 
 namespace {
 struct Extent {
   glm::vec3 lo{INFINITY}, hi{-INFINITY};
   double weight = 0.0, weightedRadius = 0.0, radius = 0.0;
+  float minRadius = INFINITY, maxRadius = -INFINITY;
   bool finite = true;
 };
 Extent merge(const Extent& a, const Extent& b) {
-  return {glm::min(a.lo, b.lo), glm::max(a.hi, b.hi),
-          a.weight + b.weight,  a.weightedRadius + b.weightedRadius,
-          a.radius + b.radius,  a.finite && b.finite};
+  return {glm::min(a.lo, b.lo),
+          glm::max(a.hi, b.hi),
+          a.weight + b.weight,
+          a.weightedRadius + b.weightedRadius,
+          a.radius + b.radius,
+          std::min(a.minRadius, b.minRadius),
+          std::max(a.maxRadius, b.maxRadius),
+          a.finite && b.finite};
 }
 bool finite(const glm::vec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
@@ -624,6 +811,7 @@ bool finite(const glm::vec3& v) {
 void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec3> at,
                                     std::span<glm::vec3> velocity, std::span<glm::mat3> gradient) {
   timings_ = {};
+  solved_ = false;
   if (src.empty()) {
     std::fill(velocity.begin(), velocity.end(), glm::vec3(0.0f));
     std::fill(gradient.begin(), gradient.end(), glm::mat3(0.0f));
@@ -645,6 +833,8 @@ void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec
           x.weight += w;
           x.weightedRadius += w * src.radius[j];
           x.radius += src.radius[j];
+          x.minRadius = std::min(x.minRadius, src.radius[j]);
+          x.maxRadius = std::max(x.maxRadius, src.radius[j]);
         }
         return x;
       },
@@ -662,9 +852,13 @@ void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec
       },
       merge);
   if (!t.finite) throw NonFiniteError("poisson velocity: a vorton or target position is not finite");
-  const double delta = s.weight > 0.0 ? s.weightedRadius / s.weight : s.radius / double(src.size());
+  // Equal radii give delta exactly (not a mean rounded differently as the weights change), so h = 0.4 delta
+  // and the cached kernel spectra stay valid from step to step.
+  const double delta = s.minRadius == s.maxRadius ? double(s.minRadius)
+                       : s.weight > 0.0           ? s.weightedRadius / s.weight
+                                                  : s.radius / double(src.size());
   const bool automatic = !(options_.gridSpacing > 0.0f);
-  double h = automatic ? kAutoSpacing * delta : double(options_.gridSpacing);
+  double h = automatic ? autoFactor_ * delta : double(options_.gridSpacing);
   if (!(h > 0.0))
     throw InputError(
         describe("", "velocity.grid_spacing",
@@ -699,8 +893,7 @@ void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec
   for (int a = 0; a < 3; ++a)
     origin_[a] = float(0.5 * (double(t.lo[a]) + double(t.hi[a])) - 0.5 * h * (dims[a] - 1));
   auto t0 = std::chrono::steady_clock::now();
-  prepare(dims[0], dims[1], dims[2], float(h), float(delta));
-  timings_.kernel = msSince(t0);
+  if (prepare(dims[0], dims[1], dims[2], float(h), float(delta))) timings_.kernel = msSince(t0);
   t0 = std::chrono::steady_clock::now();
   points_ == 4 ? splat<M4>(src) : splat<M6>(src);
   timings_.splat = msSince(t0);
@@ -708,8 +901,39 @@ void PoissonSolver::computeVelocity(const Vortons& src, std::span<const glm::vec
   solve();
   timings_.fft = msSince(t0);
   t0 = std::chrono::steady_clock::now();
-  points_ == 4 ? interpolate<M4>(at, velocity, gradient) : interpolate<M6>(at, velocity, gradient);
+  // Targets that are the sources go in the splat's z-sorted order: each thread's stencils then share a few
+  // z planes of the grid instead of hitting all of it at random (6x faster at 1e6); the results are the same.
+  const bool sourcesAsTargets = at.data() == src.position.data() && at.size() == src.size();
+  const std::span<const std::uint32_t> order =
+      sourcesAsTargets ? std::span<const std::uint32_t>(order_) : std::span<const std::uint32_t>();
+  points_ == 4 ? interpolate<M4>(at, velocity, gradient, order)
+               : interpolate<M6>(at, velocity, gradient, order);
   timings_.interpolate = msSince(t0);
+  solved_ = true;
+  lastPoints_ = points_;
+}
+
+std::size_t PoissonSolver::sampleLastSolve(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
+                                           std::span<std::uint8_t> covered) {
+  std::fill(covered.begin(), covered.end(), std::uint8_t(0));
+  if (!solved_) return 0;
+  // The stencil base - (S/2 - 1) .. base + S/2 must fit without the clamp that base<S>() applies.
+  const float invH = 1.0f / h_;
+  const float lo = float(lastPoints_ / 2 - 1), margin = float(lastPoints_ / 2);
+  sampleAt_.clear();
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    const glm::vec3 q = (at[i] - origin_) * invH;
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) inside = inside && q[a] >= lo && q[a] < float(n_[a] - 1) - margin;
+    if (!inside) continue;
+    covered[i] = 1;
+    sampleAt_.push_back(at[i]);
+  }
+  sampleU_.resize(sampleAt_.size());
+  lastPoints_ == 4 ? interpolate<M4>(sampleAt_, sampleU_, {}) : interpolate<M6>(sampleAt_, sampleU_, {});
+  for (std::size_t i = 0, o = 0; i < at.size(); ++i)
+    if (covered[i]) velocity[i] = sampleU_[o++];
+  return sampleAt_.size();
 }
 
 }  // namespace eddy

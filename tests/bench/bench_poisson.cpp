@@ -99,7 +99,9 @@ void BM_Poisson(benchmark::State& state) {
 
 void args(benchmark::internal::Benchmark* b) {
   for (int n : {1000, 10000, 100000})
-    for (int t : {1, 2}) b->Args({n, t, 0});  // default spacing (0.4 delta)
+    for (int t : {1, 2}) b->Args({n, t, 0});  // default spacing
+  b->Args({1000000, 2, 0});                   // default: coarsened until the padded grid fits 2^26 points
+  for (int f : {30, 35, 40, 42, 45, 48, 50, 60, 80, 100, 120}) b->Args({10000, 2, f});  // error vs h / delta
   for (int n : {1000, 10000, 100000, 1000000})
     for (int t : {1, 2})
       b->Args({n, t, 80});  // coarse: h = 0.8 delta (the default grid for 1e6 exceeds 2^26)

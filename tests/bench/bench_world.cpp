@@ -1,5 +1,7 @@
 // Whole-step and per-stage costs of the World on the falling-drop scene (no rendering).
-//   bench_world --benchmark_filter=Step   (args: solver index, vortons spacing in mm, tracers, threads)
+//   bench_world --benchmark_filter=Step   (args: solver index, vortons spacing in mm, tracers, threads,
+//   poisson velocity.grid_factor = h / delta in hundredths, 0 = the default 0.4)
+// Stage counters (ms) are means over the timed steps only.
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -33,9 +35,12 @@ void BM_Step(benchmark::State& state) {
   eddy::parallel::setThreadCount(int(state.range(3)));
   eddy::World w;
   const std::string solver = kSolvers[state.range(0)];
-  w.load(dropScene(double(state.range(1)) * 1e-3, state.range(2)), 1,
-         std::vector<std::string>{"velocity.solver=" + solver});
+  std::vector<std::string> set{"velocity.solver=" + solver};
+  if (state.range(4) > 0)
+    set.push_back("velocity.grid_factor=" + std::to_string(double(state.range(4)) * 1e-2));
+  w.load(dropScene(double(state.range(1)) * 1e-3, state.range(2)), 1, set);
   for (int n = 0; n < 3; ++n) w.step();  // let baroclinic vorticity appear before timing
+  w.profiler().clear();
   for (auto _ : state) w.step();
   state.counters["vortons"] = double(w.vortons().size());
   state.counters["tracers"] = double(w.tracers().size());
@@ -44,12 +49,15 @@ void BM_Step(benchmark::State& state) {
   eddy::parallel::setThreadCount(0);
 }
 BENCHMARK(BM_Step)
-    ->ArgNames({"solver", "spacing_mm", "tracers", "threads"})
-    ->Args({0, 25, 0, 1})
-    ->Args({0, 25, 0, 2})
-    ->Args({1, 25, 0, 2})
-    ->Args({1, 14, 200000, 2})
-    ->Args({2, 14, 200000, 2})
+    ->ArgNames({"solver", "spacing_mm", "tracers", "threads", "h_delta"})
+    ->Args({0, 25, 0, 1, 0})
+    ->Args({0, 25, 0, 2, 0})
+    ->Args({1, 25, 0, 2, 0})
+    ->Args({1, 14, 200000, 2, 0})
+    ->Args({2, 14, 200000, 1, 0})
+    ->Args({2, 14, 200000, 2, 0})
+    ->Args({2, 14, 200000, 2,
+            120})  // h = 1.2 delta: 4.8e-3 on this smooth field (docs/benchmarks-poisson.md)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

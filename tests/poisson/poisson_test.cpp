@@ -184,6 +184,74 @@ TEST(PoissonSolver, IdenticalForOneAndTwoThreadsAndReusedBuffers) {
   }
 }
 
+// The kernel spectra are cached: a second call on the same grid skips them, a different core radius (so a
+// different h and grid) rebuilds them, and coming back gives bitwise what a fresh solver gives.
+TEST(PoissonSolver, CachedKernelSpectraGiveBitwiseTheUncachedResult) {
+  const Vortons v = randomBlob(1500, 9);
+  Vortons wide = v;
+  for (float& r : wide.radius) r *= 1.5f;
+  PoissonSolver fresh;
+  const Field want = solve(fresh, v, v.position);
+  EXPECT_GT(fresh.timings().kernel, 0.0);
+  EXPECT_EQ(fresh.coreRadius(), v.radius[0]);  // equal radii: delta is that radius, not a rounded mean
+  PoissonSolver p;
+  solve(p, wide, wide.position);
+  const float wideH = p.gridSpacing();
+  const Field got = solve(p, v, v.position);
+  EXPECT_NE(p.gridSpacing(), wideH);
+  const Field again = solve(p, v, v.position);
+  EXPECT_EQ(p.timings().kernel, 0.0);  // reused
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    ASSERT_EQ(got.u[i], want.u[i]) << i;
+    ASSERT_EQ(got.g[i], want.g[i]) << i;
+    ASSERT_EQ(again.u[i], want.u[i]) << i;
+  }
+}
+
+// A single vorton against the direct law on odd, mixed-radix grid shapes (3, 5 and odd sizes per axis):
+// the symmetric kernel transform and the real-to-complex split must hold for every size the grid rounds to.
+TEST(PoissonSolver, SingleVortonMatchesDirectOnMixedRadixGrids) {
+  DirectSolver d;
+  for (const glm::vec3 extent : {glm::vec3(0.30f, 0.11f, 0.52f), glm::vec3(0.07f, 0.41f, 0.19f)}) {
+    Vortons v;
+    v.add(glm::vec3(0.0f), glm::vec3(0.3f, -0.5f, 1.0f), 0.05f, 1e-3f);
+    std::vector<glm::vec3> at;
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (int i = 0; i < 300; ++i) {
+      const glm::vec3 x = extent * glm::vec3(u(rng), u(rng), u(rng));
+      if (glm::length(x) > 0.1f) at.push_back(x);  // the far field: what the lattice must get right
+    }
+    PoissonSolver p;
+    const Field got = solve(p, v, at), want = solve(d, v, at);
+    const double e = relativeRms(got.u, want.u);
+    std::printf("single vorton, grid %dx%dx%d: velocity %.3e\n", p.gridNx(), p.gridNy(), p.gridNz(), e);
+    EXPECT_LE(e, 1e-3);
+  }
+}
+
+// sampleLastSolve reads the last solve's lattice: bitwise the solve's own values for targets inside it,
+// nothing (covered = 0, velocity untouched) for targets outside or before any solve.
+TEST(PoissonSolver, SampleLastSolveMatchesTheSolveInsideItsLattice) {
+  const Vortons v = ring();
+  PoissonSolver p;
+  std::vector<glm::vec3> at = v.position;
+  at.push_back(glm::vec3(5.0f, 0.0f, 0.0f));
+  std::vector<glm::vec3> got(at.size(), glm::vec3(7.0f));
+  std::vector<std::uint8_t> covered(at.size(), 1);
+  EXPECT_EQ(p.sampleLastSolve(at, got, covered), 0u);
+  EXPECT_EQ(covered[0], 0);
+  std::vector<glm::vec3> u(v.size());
+  p.computeVelocity(v, v.position, u);
+  EXPECT_EQ(p.sampleLastSolve(at, got, covered), v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    ASSERT_EQ(covered[i], 1) << i;
+    ASSERT_EQ(got[i], u[i]) << i;
+  }
+  EXPECT_EQ(covered.back(), 0);
+  EXPECT_EQ(got.back(), glm::vec3(7.0f));
+}
+
 TEST(PoissonSolver, EmptySourcesGiveZeroVelocity) {
   PoissonSolver p;
   Vortons none;

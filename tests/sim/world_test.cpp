@@ -8,6 +8,7 @@
 #include "engine/error.h"
 #include "engine/parallel.h"
 #include "sim/emitters.h"
+#include "sim/velocity/direct_solver.h"
 #include "sim/world.h"
 
 namespace eddy {
@@ -85,6 +86,61 @@ TEST(World, SameSeedAndSceneGiveIdenticalStatsForOneAndTwoThreads) {
   const std::string one = run(1), two = run(2);
   parallel::setThreadCount(0);
   EXPECT_EQ(one, two);
+}
+
+SceneFile dropWithTracers(int tracers) {
+  SceneFile s = dropScene();
+  s.operations = nlohmann::json::parse(
+      R"([{"type": "emit", "target": "tracers", "shape": "sphere", "center": [0, 0.2, 0], "radius": 0.4,
+           "count": )" +
+      std::to_string(tracers) + "}]");
+  return s;
+}
+
+// With poisson the tracers' velocity grid comes from a second, coarser poisson solve (the vortons' lattice
+// does not grow to the tracers' box): it must still match the direct law at the grid points, and the step
+// must not depend on the thread count.
+TEST(World, PoissonTracerGridMatchesDirectAndIsThreadIndependent) {
+  auto run = [](int threads, double* error) {
+    parallel::setThreadCount(threads);
+    World w;
+    w.load(dropWithTracers(3000), 2, std::vector<std::string>{"velocity.solver=poisson"});
+    for (int n = 0; n < 4; ++n) w.step();
+    const Vortons before = w.vortons();
+    w.step();
+    const UniformGrid<glm::vec3>* grid = w.frameView().velocity;
+    EXPECT_NE(grid, nullptr);
+    if (error && grid) {
+      std::vector<glm::vec3> at;
+      const GridShape sh = grid->shape();
+      for (int k = 0; k < sh.nz; ++k)
+        for (int j = 0; j < sh.ny; ++j)
+          for (int i = 0; i < sh.nx; ++i) at.push_back(grid->geometry().position(i, j, k));
+      std::vector<glm::vec3> want(at.size());
+      DirectSolver d;
+      d.computeVelocity(before, at, want);
+      double e = 0.0, m = 0.0;
+      for (std::size_t i = 0; i < at.size(); ++i) {
+        const glm::dvec3 diff = glm::dvec3(grid->values()[i]) - glm::dvec3(want[i]);
+        e += glm::dot(diff, diff);
+        m += glm::dot(glm::dvec3(want[i]), glm::dvec3(want[i]));
+      }
+      *error = std::sqrt(e / m);
+    }
+    nlohmann::json j = w.statsJson();
+    j.erase("stage_ms");
+    j.erase("sdf_ms");
+    double sum = 0.0;
+    for (const glm::vec3& x : w.tracers().position) sum += double(x.x) + 2.0 * x.y + 3.0 * x.z;
+    j["tracer_sum"] = sum;
+    return j.dump();
+  };
+  double error = 0.0;
+  const std::string one = run(1, nullptr), two = run(2, &error);
+  parallel::setThreadCount(0);
+  EXPECT_EQ(one, two);
+  std::printf("poisson tracer grid vs direct: relative RMS %.3e\n", error);
+  EXPECT_LT(error, 1.5e-2);
 }
 
 TEST(World, ParameterEditsTakeEffectOnTheNextStep) {
