@@ -52,9 +52,14 @@ void World::declareParameters(ParameterSet& p) {
   p.declareChoice(
       "velocity.core", "rosenhead_moore", coreNames(),
       "Regularized core of the Biot-Savart kernel: rosenhead_moore (low-order algebraic) or gaussian.");
-  p.declareReal("velocity.theta", 0.4, 0.0, 1.5, "",
-                "Treecode opening angle: a cell of size s at distance d is used whole when s < theta d.");
-  p.declareInt("velocity.leaf_size", 16, 1, 1024, "vortons", "Treecode: most vortons in a leaf cell.");
+  p.declareReal("velocity.theta", VelocityOptions{}.theta, 0.0, 0.9, "",
+                "Treecode opening ratio: source cell B is translated into target cell A's expansion when "
+                "(rho_A + r_B) < theta d (radii of the spheres holding their points, d between centres). 0.5 "
+                "keeps even random vorticity within 1e-3 of direct; smooth fields stay within 1e-3 at 0.8, "
+                "about 2.5x faster.");
+  p.declareInt(
+      "velocity.leaf_size", VelocityOptions{}.leafSize, 1, 1024, "points",
+      "Treecode: most vortons (or targets) in a leaf cell; leaves near each other are summed directly.");
   p.declareReal("velocity.grid_spacing", 0.0, 0.0, 10.0, "m",
                 "Poisson solver cell size; 0 picks it from the vortons' core radii.");
   p.declareReal("velocity.grid_factor", PoissonSolver::kAutoSpacing, 0.1, 4.0, "",
