@@ -19,12 +19,16 @@
 //    u = curl psi, the gradient its derivative.
 //  - M2L derivatives of G come from the recurrence D^(m)_(n+e_i) = d_i D^(m+1)_n + n_i D^(m+1)_(n-e_i) on the
 //    pair's direction scaled to |d|^2 + e^2 = 1 (so no power of the distance overflows float), in SIMD
-//    batches of 8 source cells; all expansions live in coordinates scaled by the source box.
-// Accuracy (measured, docs/benchmarks-velocity.md): relative RMS velocity error against `direct` falls as
-// theta^(P) or faster; the default (P = 5, theta = 0.5) gives about 1e-4 on a white-noise blob and smooth
-// fields. Deterministic: every sum has a fixed order given by the trees (the traversal of each target cell
-// is sequential; SIMD lanes are reduced in a fixed order), so 1 and N threads give bitwise identical results.
-// Inputs in SI units as Vortons; outputs m/s and 1/s.
+//    batches of 8 source cells, unrolled at compile time (multipole.h); all expansions live in coordinates
+//    scaled by the box of sources and targets.
+// Accuracy (measured, docs/benchmarks-velocity.md, 5e4 vortons): relative RMS velocity error against
+// `direct` at the default (P = 6, theta = 0.5, leaf 128) 4e-4 on a white-noise blob (a multipole method's
+// worst case) and 4e-5 on smooth vorticity; theta 0.8 gives 8e-4 on smooth fields at about a third of the
+// cost. Cost: O(N); at the default, time splits about 50/20/30 between the direct near field (~6000
+// vortons per target), M2L and the rest (build, traversal, L2P). Deterministic: every sum has a fixed order
+// given by the trees (the traversal of each target cell is sequential; SIMD lanes are reduced in a fixed
+// order), so 1 and N threads give bitwise identical results. Inputs in SI units as Vortons; outputs m/s and
+// 1/s.
 #pragma once
 
 #include <cstdint>
