@@ -1,6 +1,7 @@
 // Whole-step and per-stage costs of the World on the falling-drop scene (no rendering).
-//   bench_world --benchmark_filter=Step   (args: solver index, vortons spacing in mm, tracers, threads,
-//   poisson velocity.grid_factor = h / delta in hundredths, 0 = the default 0.4)
+//   bench_world --benchmark_filter=Step   (args: solver index (direct, treecode, poisson), vortons spacing in
+//   mm, tracers, threads, x100 = poisson velocity.grid_factor (h / delta) or treecode velocity.theta in
+//   hundredths, 0 = the default)
 // Stage counters (ms) are means over the timed steps only.
 #include <string>
 
@@ -36,8 +37,10 @@ void BM_Step(benchmark::State& state) {
   eddy::World w;
   const std::string solver = kSolvers[state.range(0)];
   std::vector<std::string> set{"velocity.solver=" + solver};
-  if (state.range(4) > 0)
-    set.push_back("velocity.grid_factor=" + std::to_string(double(state.range(4)) * 1e-2));
+  if (state.range(4) > 0) {  // poisson: h / delta; treecode: theta (both x 100)
+    set.push_back(std::string(solver == "treecode" ? "velocity.theta=" : "velocity.grid_factor=") +
+                  std::to_string(double(state.range(4)) * 1e-2));
+  }
   w.load(dropScene(double(state.range(1)) * 1e-3, state.range(2)), 1, set);
   for (int n = 0; n < 3; ++n) w.step();  // let baroclinic vorticity appear before timing
   w.profiler().clear();
@@ -49,11 +52,12 @@ void BM_Step(benchmark::State& state) {
   eddy::parallel::setThreadCount(0);
 }
 BENCHMARK(BM_Step)
-    ->ArgNames({"solver", "spacing_mm", "tracers", "threads", "h_delta"})
+    ->ArgNames({"solver", "spacing_mm", "tracers", "threads", "x100"})
     ->Args({0, 25, 0, 1, 0})
     ->Args({0, 25, 0, 2, 0})
     ->Args({1, 25, 0, 2, 0})
     ->Args({1, 14, 200000, 2, 0})
+    ->Args({1, 14, 200000, 2, 80})  // theta 0.8: ~8e-4 on smooth vorticity (docs/benchmarks-velocity.md)
     ->Args({2, 14, 200000, 1, 0})
     ->Args({2, 14, 200000, 2, 0})
     ->Args({2, 14, 200000, 2,

@@ -100,11 +100,11 @@ SceneFile dropWithTracers(int tracers) {
 // With poisson the tracers' velocity grid comes from a second, coarser poisson solve (the vortons' lattice
 // does not grow to the tracers' box): it must still match the direct law at the grid points, and the step
 // must not depend on the thread count.
-TEST(World, PoissonTracerGridMatchesDirectAndIsThreadIndependent) {
-  auto run = [](int threads, double* error) {
+void tracerGridMatchesDirectAndIsThreadIndependent(const std::vector<std::string>& settings, double bound) {
+  auto run = [&](int threads, double* error) {
     parallel::setThreadCount(threads);
     World w;
-    w.load(dropWithTracers(3000), 2, std::vector<std::string>{"velocity.solver=poisson"});
+    w.load(dropWithTracers(3000), 2, settings);
     for (int n = 0; n < 4; ++n) w.step();
     const Vortons before = w.vortons();
     w.step();
@@ -139,8 +139,17 @@ TEST(World, PoissonTracerGridMatchesDirectAndIsThreadIndependent) {
   const std::string one = run(1, nullptr), two = run(2, &error);
   parallel::setThreadCount(0);
   EXPECT_EQ(one, two);
-  std::printf("poisson tracer grid vs direct: relative RMS %.3e\n", error);
-  EXPECT_LT(error, 1.5e-2);
+  std::printf("tracer grid (%s) vs direct: relative RMS %.3e\n", settings.back().c_str(), error);
+  EXPECT_LT(error, bound);
+}
+
+TEST(World, PoissonTracerGridMatchesDirectAndIsThreadIndependent) {
+  tracerGridMatchesDirectAndIsThreadIndependent({"velocity.solver=poisson"}, 1.5e-2);
+}
+
+// Under the treecode the tracers' velocity grid is the treecode at the grid points: as accurate.
+TEST(World, TreecodeTracerGridMatchesDirect) {
+  tracerGridMatchesDirectAndIsThreadIndependent({"velocity.solver=treecode"}, 1e-3);
 }
 
 TEST(World, ParameterEditsTakeEffectOnTheNextStep) {
