@@ -273,6 +273,17 @@ inline int base(float q, int n) {
 
 }  // namespace
 
+// Runs `plan` on kLanes lines of which the first w hold data: the unused lanes of a partial batch are zeroed
+// and transformed with the rest (the butterflies stay vectorized). Returns the buffers holding the result.
+template <typename Plan>
+std::pair<const float*, const float*> runLanes(const Plan& plan, float* ar, float* ai, float* br, float* bi,
+                                               int w) {
+  for (int m = 0; m < plan.n; ++m)
+    for (int b = w; b < kLanes; ++b) ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
+  const bool inB = plan.run(ar, ai, br, bi, kLanes);
+  return {inB ? br : ar, inB ? bi : ai};
+}
+
 struct PoissonFft {
   Plan x, y, z;                     // lengths n0 (complex half of the 2 n0 real line), 2 n1, 2 n2
   std::vector<float> postR, postI;  // exp(-i pi k / n0), k = 0 .. n0: the real-FFT split twiddles
@@ -347,12 +358,7 @@ struct PoissonFft {
           ai[std::size_t(m) * kLanes + b] = br[2 * m + 1];
         }
       }
-      for (int m = 0; m < nx; ++m)  // unused lanes of a partial batch: zeros, transformed with the rest
-        for (int b = w; b < kLanes; ++b)
-          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
-      const bool inB = x.run(ar, ai, br, bi, kLanes);
-      const float* zr = inB ? br : ar;
-      const float* zi = inB ? bi : ai;
+      const auto [zr, zi] = runLanes(x, ar, ai, br, bi, w);
       for (int b = 0; b < w; ++b) {
         const std::size_t iy = (l0 + b) % rows, iz = (l0 + b) / rows;
         const std::size_t dst = sx * (iy + std::size_t(My) * iz);
@@ -428,12 +434,7 @@ struct PoissonFft {
         for (int m = (nx + 1) / 2; m < nx; ++m)
           ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
       }
-      for (int m = 0; m < nx; ++m)  // unused lanes of a partial batch: zeros, transformed with the rest
-        for (int b = w; b < kLanes; ++b)
-          ar[std::size_t(m) * kLanes + b] = ai[std::size_t(m) * kLanes + b] = 0.0f;
-      const bool inB = x.run(ar, ai, br, bi, kLanes);
-      const float* zr = inB ? br : ar;
-      const float* zi = inB ? bi : ai;
+      const auto [zr, zi] = runLanes(x, ar, ai, br, bi, w);
       for (int b = 0; b < w; ++b) {
         const std::size_t dst = sx * std::size_t(l0 + b) + plane * std::size_t(iz);
         for (int k = 0; k <= nx; ++k) {
