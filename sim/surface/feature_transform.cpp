@@ -21,16 +21,21 @@ namespace {
 // the prefetcher streams (16-column tiles left the z pass 2.4x slower than the y pass: one TLB and cache
 // miss per 64 bytes at a 64 KiB stride).
 constexpr int kTile = 128;
+// Row pitch of the gathered tile scratch, in elements: one cache line more than the tile, so a column walk
+// (the envelope reads and writes column c of every gathered row) spreads over all L1 sets; at a pitch of
+// 512 bytes it used 8 of 64 (256^3 unbounded, 1 thread: y + z pass 179 -> 159 ms).
+constexpr int kPitch = kTile + 16;
 // Band flags are kept per segment of kSeg x-columns of a row (kTile is a multiple): a narrow band touches
-// only the segments near the surface, not whole rows.
-constexpr int kSeg = 16;
+// only the segments near the surface, not whole rows. 32 beat 16 (likely: the window loop's per-position
+// overhead spread over 8 vectors, not 4; 4 h band at 256^3 fill -2 ms) and 8 (+8 ms).
+constexpr int kSeg = 32;
 // Columns whose lower envelopes are built in lockstep (independent dependency chains).
 constexpr int kLanes = 4;
 static_assert(kTile % kSeg == 0 && kSeg % 4 == 0 && kSeg % kLanes == 0);
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 void ensure(FeatureTransform::Scratch& s, int n) {
-  const std::size_t tileSize = std::size_t(n) * std::size_t(kTile);
+  const std::size_t tileSize = std::size_t(n) * std::size_t(kPitch);
   if (s.height.size() < tileSize) {
     s.height.resize(tileSize);
     s.feature.resize(tileSize);
@@ -128,8 +133,8 @@ void windowSegment(FeatureTransform::Scratch& s, const int* slotAt, int n, int c
   for (int q = 0; q < n; ++q) {
     if (!allOut && !of[std::size_t(q) * flagStride]) continue;
     const int lo = std::max(0, q - window), hi = std::min(n - 1, q + window);
-    float* oh = &s.outHeight[std::size_t(q) * kTile];
-    std::int32_t* ofe = &s.outFeature[std::size_t(q) * kTile];
+    float* oh = &s.outHeight[std::size_t(q) * kPitch];
+    std::int32_t* ofe = &s.outFeature[std::size_t(q) * kPitch];
 #if defined(__SSE2__)
     __m128 bh[kVec];
     __m128i bf[kVec];
@@ -142,15 +147,14 @@ void windowSegment(FeatureTransform::Scratch& s, const int* slotAt, int n, int c
       if (r < 0) continue;
       const float d = float(q) - float(p);
       const __m128 dd = _mm_set1_ps(d * d);
-      const float* hr = &s.height[std::size_t(r) * kTile + std::size_t(c0)];
-      const std::int32_t* fr = &s.feature[std::size_t(r) * kTile + std::size_t(c0)];
+      const float* hr = &s.height[std::size_t(r) * kPitch + std::size_t(c0)];
+      const std::int32_t* fr = &s.feature[std::size_t(r) * kPitch + std::size_t(c0)];
       for (int v = 0; v < vecs; ++v) {
         const __m128 h = _mm_add_ps(dd, _mm_loadu_ps(hr + 4 * v));
-        const __m128 m = _mm_cmplt_ps(h, bh[v]);
-        const __m128i mi = _mm_castps_si128(m);
-        bh[v] = _mm_or_ps(_mm_and_ps(m, h), _mm_andnot_ps(m, bh[v]));
+        const __m128i m = _mm_castps_si128(_mm_cmplt_ps(h, bh[v]));
+        bh[v] = _mm_min_ps(h, bh[v]);  // = m ? h : bh (heights are never NaN)
         const __m128i f = _mm_loadu_si128(reinterpret_cast<const __m128i*>(fr + 4 * v));
-        bf[v] = _mm_or_si128(_mm_and_si128(mi, f), _mm_andnot_si128(mi, bf[v]));
+        bf[v] = _mm_xor_si128(bf[v], _mm_and_si128(m, _mm_xor_si128(bf[v], f)));  // m ? f : bf
       }
     }
     const __m128 L2 = _mm_set1_ps(limit2), inf = _mm_set1_ps(kInf);
@@ -174,10 +178,10 @@ void windowSegment(FeatureTransform::Scratch& s, const int* slotAt, int n, int c
         const int r = slotAt[p];
         if (r < 0) continue;
         const float d = float(q) - float(p);
-        const float h = d * d + s.height[std::size_t(r) * kTile + std::size_t(c)];
+        const float h = d * d + s.height[std::size_t(r) * kPitch + std::size_t(c)];
         if (h < best) {
           best = h;
-          bestF = s.feature[std::size_t(r) * kTile + std::size_t(c)];
+          bestF = s.feature[std::size_t(r) * kPitch + std::size_t(c)];
         }
       }
       const bool in = best <= limit2;
@@ -211,10 +215,10 @@ void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int
       const std::size_t c = std::size_t(cb + l);
       for (int k = 0; k < used; ++k) {
         const int r = slots[k];
-        const float fq = s.height[std::size_t(r) * kTile + c];
+        const float fq = s.height[std::size_t(r) * kPitch + c];
         const int q = s.rows[std::size_t(r)];
         const double qd = double(q);
-        in[l][m] = Parabola{double(fq) + qd * qd, 0.0, 0.0, q, s.feature[std::size_t(r) * kTile + c]};
+        in[l][m] = Parabola{double(fq) + qd * qd, 0.0, 0.0, q, s.feature[std::size_t(r) * kPitch + c]};
         m += fq <= limit2;  // no feature (inf), or one that cannot bring any point into the band
       }
     }
@@ -254,8 +258,8 @@ void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int
     std::int32_t* ofe = &s.outFeature[std::size_t(c)];
     if (cnt[l] == 0) {
       for (int q = 0; q < n; ++q) {
-        oh[std::size_t(q) * kTile] = kInf;
-        ofe[std::size_t(q) * kTile] = none;
+        oh[std::size_t(q) * kPitch] = kInf;
+        ofe[std::size_t(q) * kPitch] = none;
       }
       continue;
     }
@@ -281,8 +285,8 @@ void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int
       const float d = float(q) - float(p.q);
       const float hh = d * d + float(p.lifted - pq * pq);  // f(p.q) (exact: integers below 2^24)
       const bool inReach = open || hh <= limit2;
-      oh[std::size_t(q) * kTile] = inReach ? hh : kInf;
-      ofe[std::size_t(q) * kTile] = inReach ? p.f : none;
+      oh[std::size_t(q) * kPitch] = inReach ? hh : kInf;
+      ofe[std::size_t(q) * kPitch] = inReach ? p.f : none;
     }
   }
 }
@@ -291,20 +295,45 @@ void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int
 // at base + c + q * stride. The tile's columns fall in `segs` segments of kSeg; flag (q, g) =
 // flag[q * flagStride + g]. An input segment whose flag is clear holds nothing within reach (it is not
 // read); an output segment whose flag is clear is not written (the next pass will not read it).
-// height/feature are updated in place: the whole tile is gathered before anything is written.
+// height/feature are updated in place: the tile is gathered (the flagged segments of each row with any,
+// prefetched a few rows ahead) before anything is written.
 void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* feature, std::size_t base,
                   std::size_t stride, int n, int w, const std::uint8_t* inFlag, const std::uint8_t* outFlag,
                   std::size_t flagStride, float limit2, std::int32_t none, int window) {
   const int segs = (w + kSeg - 1) / kSeg;
   int rows = 0;
+  constexpr int kAhead = 4;  // gather: prefetch the flagged segments of the row this far ahead
   for (int q = 0; q < n; ++q) {
+    if (q + kAhead < n) {
+      const std::uint8_t* f2 = inFlag + std::size_t(q + kAhead) * flagStride;
+      const std::size_t at2 = base + std::size_t(q + kAhead) * stride;
+      for (int g = 0; g < segs; ++g) {
+        if (!f2[g]) continue;
+        for (int c = g * kSeg, e = std::min(w, c + kSeg); c < e; c += 16) {
+          __builtin_prefetch(height + at2 + std::size_t(c));
+          __builtin_prefetch(feature + at2 + std::size_t(c));
+        }
+      }
+    }
     const std::uint8_t* f = inFlag + std::size_t(q) * flagStride;
     std::uint8_t any = 0;
     for (int g = 0; g < segs; ++g) any |= f[g];
     if (!any) continue;
     const std::size_t at = base + std::size_t(q) * stride;
-    copyTile(&s.height[std::size_t(rows) * kTile], height + at, w);
-    copyTile(&s.feature[std::size_t(rows) * kTile], feature + at, w);
+    for (int g = 0; g < segs;) {  // runs of flagged segments only (the others are never read)
+      if (!f[g]) {
+        ++g;
+        continue;
+      }
+      int e = g + 1;
+      while (e < segs && f[e]) ++e;
+      const int c0 = g * kSeg, c1 = std::min(w, e * kSeg);
+      copyTile(&s.height[std::size_t(rows) * kPitch + std::size_t(c0)], height + at + std::size_t(c0),
+               c1 - c0);
+      copyTile(&s.feature[std::size_t(rows) * kPitch + std::size_t(c0)], feature + at + std::size_t(c0),
+               c1 - c0);
+      g = e;
+    }
     s.rows[std::size_t(rows)] = q;
     ++rows;
   }
@@ -344,9 +373,9 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
       int e = g + 1;
       while (e < segs && f[e]) ++e;
       const int c0 = g * kSeg, c1 = std::min(w, e * kSeg);
-      copyTile(height + at + std::size_t(c0), &s.outHeight[std::size_t(q) * kTile + std::size_t(c0)],
+      copyTile(height + at + std::size_t(c0), &s.outHeight[std::size_t(q) * kPitch + std::size_t(c0)],
                c1 - c0);
-      copyTile(feature + at + std::size_t(c0), &s.outFeature[std::size_t(q) * kTile + std::size_t(c0)],
+      copyTile(feature + at + std::size_t(c0), &s.outFeature[std::size_t(q) * kPitch + std::size_t(c0)],
                c1 - c0);
       g = e;
     }
@@ -440,6 +469,30 @@ void outputDistance2(const SurfacePoint* pts, std::int32_t none, const std::int3
         if (nb[a]) best = std::min(best, distance2(*at(nb[a][i]), P));
     }
     d2[i] = best;
+  }
+}
+
+// o[i] = min(sqrt(d2[i]), clampCells) * h, negated where inside, for i in [i0, i1): 4 at a time (sqrt_ps is
+// correctly rounded like std::sqrt, min_ps(clamp, x) is std::min(x, clamp) for non-NaN x, the sign flip is
+// -v), so bitwise the scalar loop's values; std::sqrt alone would not vectorize (errno).
+void finishRun(float* o, const float* d2, const std::uint8_t* inside, int i0, int i1, float clampCells,
+               float h) {
+  int i = i0;
+#if defined(__SSE2__)
+  const __m128 C = _mm_set1_ps(clampCells), H = _mm_set1_ps(h);
+  const __m128i zero = _mm_setzero_si128(), sign = _mm_set1_epi32(std::int32_t(0x80000000u));
+  for (; i + 4 <= i1; i += 4) {
+    const __m128 v = _mm_mul_ps(_mm_min_ps(C, _mm_sqrt_ps(_mm_loadu_ps(d2 + i))), H);
+    std::int32_t in4;
+    std::memcpy(&in4, inside + i, 4);
+    const __m128i in = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(in4), zero), zero);
+    const __m128i flip = _mm_and_si128(_mm_cmpgt_epi32(in, zero), sign);
+    _mm_storeu_ps(o + i, _mm_xor_ps(v, _mm_castsi128_ps(flip)));
+  }
+#endif
+  for (; i < i1; ++i) {
+    const float v = std::min(std::sqrt(d2[i]), clampCells) * h;
+    o[i] = inside[i] ? -v : v;
   }
 }
 
@@ -619,6 +672,7 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
   const SurfacePoint* pts = ws.sources.data();
   const float polish2 = kPolishRadius * kPolishRadius;
   const float clampW = clampCells * h;
+  constexpr std::size_t kAhead = 4;
   parallel::forEach(
       0, rowCount,
       [&](std::size_t r) {
@@ -633,6 +687,23 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
         // neighbours all lie in written segments).
         const std::int32_t* const nb[4] = {j > 0 ? fr - sy : nullptr, j + 1 < ny ? fr + sy : nullptr,
                                            k > 0 ? fr - sz : nullptr, k + 1 < nz ? fr + sz : nullptr};
+        // Prefetch the reached runs of a row a few rows ahead (runs are short, so the hardware prefetcher
+        // rarely catches them): its heights and features and the feature row beside it along z+.
+        if (banded && r + kAhead < rowCount) {
+          const std::size_t r2 = r + kAhead, b2 = r2 * sy;
+          const std::uint8_t* f2 = segZ_.data() + r2 * S;
+          const bool up = int(r2 / std::size_t(ny)) + 1 < nz;
+          for (int sg = 0; sg < segs; ++sg) {
+            if (!f2[sg]) continue;
+            const std::size_t i0 = b2 + std::size_t(sg) * kSeg;
+            const std::size_t i1 = std::min(b2 + sy, i0 + kSeg);
+            for (std::size_t i = i0; i < i1; i += 16) {
+              __builtin_prefetch(height + i);
+              __builtin_prefetch(feature + i);
+              if (up) __builtin_prefetch(feature + i + sz);
+            }
+          }
+        }
         float* d2 = nullptr;  // per-thread row scratch, fetched at the first reached run
         for (int sg = 0; sg < segs;) {
           int e = sg + 1;
@@ -651,18 +722,14 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
           }
           outputDistance2(pts, none, fr, nb, hr, polish2, nx, i0, i1, j, k, d2);
           // No feature: the sentinel's ~1e18 cells, i.e. the clamp.
-          for (int i = i0; i < i1; ++i) {
-            const float v = std::min(std::sqrt(d2[i]), clampCells) * h;
-            o[i] = ph[i] ? -v : v;
-          }
+          finishRun(o, d2, ph, i0, i1, clampCells, h);
         }
         if (!ws.rowPinned[r]) return;
         const std::uint8_t* pin = pinned + base;
-        for (int i = 0; i < nx; ++i)
-          if (pin[i]) {
-            const float v = std::min(pts[fr[i]].dist, clampCells) * h;  // as identified (own sample)
-            o[i] = ph[i] ? -v : v;
-          }
+        forEachSet(pin, nx, [&](int i) {
+          const float v = std::min(pts[fr[i]].dist, clampCells) * h;  // as identified (own sample)
+          o[i] = ph[i] ? -v : v;
+        });
       },
       8);
   lap(phases.output);

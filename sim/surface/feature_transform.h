@@ -21,17 +21,17 @@
 // Accuracy (tests/surface, 64^3 and 96^3 analytic shapes): within 3 h max <= 0.21 h, mean <= 0.016 h; whole
 // grid mean <= 0.031 h. Cost: O(N), no iterations — the x pass (straight fills between consecutive pinned
 // points of a row), the y and z passes (gathering up to 128 x columns at a time, so every strided access is
-// a contiguous run of up to 512 bytes; the envelopes of 4 columns are built in lockstep, one branch-free
-// push or pop per column and step, their interval ends turned into integer start positions once and the
-// owner of each position found by a prefix maximum; the band's window minimum is branch-free over 4
-// columns), and one output pass
-// (tangent-disc distances 4 points at a time, the polish only for directions whose features differ). On the
-// 2-core box, 1 thread, 6-blob field: ~14 ns per point (fill) at 128^3 unbounded (16 before the lockstep
-// envelope), ~4.7 ns in a 4-cell band; docs/benchmarks-surface.md has the phase split. With a finite band,
-// only segments of 16 x-columns of a row within reach of a pinned point (a flag per segment and pass, dilated
-// one cell beyond the reach so every face neighbour of a reached point is written) are read or written; the
-// others cost one store per point. Buffers (8 bytes per point, segment flags, per-thread line scratch) grow
-// only, so per-frame use at a fixed grid size allocates nothing.
+// a contiguous run of up to 512 bytes, kept at a 576-byte row pitch so column walks use every L1 set; the
+// envelopes of 4 columns are built in lockstep, one branch-free push or pop per column and step, their
+// interval ends turned into integer start positions once and the owner of each position found by a prefix
+// maximum; the band's window minimum is branch-free over 4 columns), and one output pass (tangent-disc
+// distances 4 points at a time, the polish only for directions whose features differ). On the 2-core box, 1
+// thread, 6-blob field: ~12 ns per point (fill) at 128^3 unbounded, ~3.2 ns in a 4-cell band at 256^3;
+// docs/benchmarks-surface.md has the phase split. With a finite band, only segments of 32 x-columns of a row
+// within reach of a pinned point (a flag per segment and pass, dilated one cell beyond the reach so every
+// face neighbour of a reached point is written) are read or written; the others cost one store per point (the
+// clamp). Buffers (8 bytes per point, segment flags, per-thread line scratch) grow only, so per-frame use at
+// a fixed grid size allocates nothing.
 #pragma once
 
 #include <cstddef>
@@ -89,7 +89,7 @@ class FeatureTransform {
   std::vector<float> height_;          // squared lattice distance to `feature_` (after the current pass)
   std::vector<std::int32_t> feature_;  // sample (ws.sources index) of the nearest pinned point so far;
                                        // ws.none() (the far sentinel) where none is within reach
-  // per segment of 16 x-columns of a (j, k) row ((j + ny k) * segments + s): may hold a point within reach
+  // per segment of 32 x-columns of a (j, k) row ((j + ny k) * segments + s): may hold a point within reach
   // after that pass (a superset, dilated by one cell); clear segments are neither read nor written
   std::vector<std::uint8_t> segX_, segY_, segZ_;
   tbb::enumerable_thread_specific<Scratch> scratch_;

@@ -1,7 +1,8 @@
 // The feature-transform fill's internal paths: identification against a brute-force reference (row tails
 // that are not a multiple of the vector width), per-segment band flags on grids whose x size is not a
-// multiple of the segment, the band's window minimum against the envelope, and buffers reused across frames
-// with different shapes, surfaces and bands.
+// multiple of the segment, partial tiles at the x edges (only flagged segments gathered), the band's window
+// minimum against the envelope, and buffers reused across frames with different shapes, surfaces and bands.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -120,7 +121,7 @@ TEST(FeatureTransformIdentify, NonFiniteInARowTailIsNamed) {
   }
 }
 
-// Sizes that are not multiples of the 16-column segment (nor of the 128-column tile), bands on both the
+// Sizes that are not multiples of the 32-column segment (nor of the 128-column tile), bands on both the
 // window path (reach <= 12 cells) and the envelope path (reach 13): inside the band every value is the
 // unbounded field's, outside it is the clamp, and 1 and 2 threads agree bitwise.
 TEST(FeatureTransformBand, SegmentsOnOddSizesMatchUnbounded) {
@@ -192,6 +193,52 @@ TEST(FeatureTransformBand, LockstepEnvelopeEqualsBruteForceMinimum) {
     std::vector<float> open(density.size());  // unbounded: the envelope's open path, same distances
     b.fill(ws, kInf, band, g.spacing, open.data());
     EXPECT_EQ(std::memcmp(open.data(), envelope.data(), open.size() * sizeof(float)), 0) << g.shape.nx;
+  }
+}
+
+// Small spheres at a wide grid's x edges and across the 128-column tile boundary (nx = 200: a full tile and
+// one of 72 columns, whose last segment is partial), so a row's y and z tiles hold flagged and unflagged
+// segments side by side (only flagged runs are gathered; the rest of the tile scratch keeps stale values
+// from the frame before, here a grid full of surface). Inside the band every value is the unbounded
+// field's; at and beyond the clamp |value| is exactly the clamp with the unbounded field's sign bit; 1 and
+// 2 threads agree bitwise.
+TEST(FeatureTransformBand, PartialTilesAtEdgesMatchUnbounded) {
+  const GridGeometry g = box(200, 23, 19);
+  UniformGrid<float> density(g);
+  const float h = g.spacing;
+  const glm::vec3 centres[] = {{3.0f, 11.0f, 9.0f}, {127.5f, 6.0f, 12.0f}, {196.0f, 15.0f, 5.0f}};
+  for (int k = 0; k < 19; ++k)
+    for (int j = 0; j < 23; ++j)
+      for (int i = 0; i < 200; ++i) {
+        float v = 0.0f;
+        for (const glm::vec3& c : centres) {
+          const float r = glm::length(glm::vec3(float(i), float(j), float(k)) - c);
+          v = std::max(v, std::clamp(0.5f + (4.5f - r) * 0.25f, 0.0f, 1.0f));
+        }
+        density.at(i, j, k) = v;
+      }
+  const UniformGrid<float> busy = testfields::sixBlobs(g);  // leaves every scratch column written
+  LiquidSurface surface;
+  const UniformGrid<float> full = compute(surface, density, kInf);
+  for (float band : {1.0f, 2.5f, 4.0f}) {
+    compute(surface, busy, kInf);
+    const UniformGrid<float> sdf = compute(surface, density, band, 1);
+    compute(surface, busy, band);
+    ASSERT_TRUE(bitwiseEqual(sdf, compute(surface, density, band, 2))) << band;
+    std::size_t inside = 0, clamped = 0;
+    for (std::size_t p = 0; p < sdf.size(); ++p) {
+      ASSERT_EQ(std::signbit(sdf[p]), std::signbit(full[p])) << p;
+      if (std::fabs(full[p]) < 0.9f * band * h) {
+        ASSERT_EQ(sdf[p], full[p]) << "band " << band << " p " << p;
+        ++inside;
+      }
+      if (std::fabs(full[p]) >= band * h) {
+        ASSERT_EQ(std::fabs(sdf[p]), band * h) << "band " << band << " p " << p;
+        ++clamped;
+      }
+    }
+    EXPECT_GT(inside, 200u) << band;
+    EXPECT_GT(clamped, sdf.size() / 2) << band;
   }
 }
 
