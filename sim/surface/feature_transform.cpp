@@ -297,6 +297,21 @@ void envelopeColumns(FeatureTransform::Scratch& s, int cb, int lanes, int n, int
 // read); an output segment whose flag is clear is not written (the next pass will not read it).
 // height/feature are updated in place: the tile is gathered (the flagged segments of each row with any,
 // prefetched a few rows ahead) before anything is written.
+// fn(c0, c1) for each run of consecutive flagged kSeg-column segments of a tile row w columns wide.
+template <typename Fn>
+inline void forFlaggedRuns(const std::uint8_t* flags, int segs, int w, Fn&& fn) {
+  for (int g = 0; g < segs;) {
+    if (!flags[g]) {
+      ++g;
+      continue;
+    }
+    int e = g + 1;
+    while (e < segs && flags[e]) ++e;
+    fn(g * kSeg, std::min(w, e * kSeg));
+    g = e;
+  }
+}
+
 void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* feature, std::size_t base,
                   std::size_t stride, int n, int w, const std::uint8_t* inFlag, const std::uint8_t* outFlag,
                   std::size_t flagStride, float limit2, std::int32_t none, int window) {
@@ -320,20 +335,12 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
     for (int g = 0; g < segs; ++g) any |= f[g];
     if (!any) continue;
     const std::size_t at = base + std::size_t(q) * stride;
-    for (int g = 0; g < segs;) {  // runs of flagged segments only (the others are never read)
-      if (!f[g]) {
-        ++g;
-        continue;
-      }
-      int e = g + 1;
-      while (e < segs && f[e]) ++e;
-      const int c0 = g * kSeg, c1 = std::min(w, e * kSeg);
+    forFlaggedRuns(f, segs, w, [&](int c0, int c1) {  // the other segments are never read
       copyTile(&s.height[std::size_t(rows) * kPitch + std::size_t(c0)], height + at + std::size_t(c0),
                c1 - c0);
       copyTile(&s.feature[std::size_t(rows) * kPitch + std::size_t(c0)], feature + at + std::size_t(c0),
                c1 - c0);
-      g = e;
-    }
+    });
     s.rows[std::size_t(rows)] = q;
     ++rows;
   }
@@ -365,20 +372,12 @@ void envelopeTile(FeatureTransform::Scratch& s, float* height, std::int32_t* fea
   for (int q = 0; q < n; ++q) {
     const std::uint8_t* f = outFlag + std::size_t(q) * flagStride;
     const std::size_t at = base + std::size_t(q) * stride;
-    for (int g = 0; g < segs;) {  // runs of flagged segments
-      if (!f[g]) {
-        ++g;
-        continue;
-      }
-      int e = g + 1;
-      while (e < segs && f[e]) ++e;
-      const int c0 = g * kSeg, c1 = std::min(w, e * kSeg);
+    forFlaggedRuns(f, segs, w, [&](int c0, int c1) {
       copyTile(height + at + std::size_t(c0), &s.outHeight[std::size_t(q) * kPitch + std::size_t(c0)],
                c1 - c0);
       copyTile(feature + at + std::size_t(c0), &s.outFeature[std::size_t(q) * kPitch + std::size_t(c0)],
                c1 - c0);
-      g = e;
-    }
+    });
   }
 }
 
