@@ -14,5 +14,4 @@ target_sources(eddy_sim PRIVATE
   diagnostics.cpp
   world.cpp
   particle_ops.cpp
-  tracer_advection.cpp
 )
