@@ -615,21 +615,26 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
   });
   const std::size_t tiles = (std::size_t(nx) + kTile - 1) / kTile;
   const int tileSegs = kTile / kSeg;
+  // One tile of w columns of the y or z pass (n lines `stride` apart from `base`; in/out: the lines' segment
+  // flags, `flagStride` apart): skipped when no line has a flagged segment.
+  auto tilePass = [&](std::size_t base, std::size_t stride, int n, int w, const std::uint8_t* in,
+                      const std::uint8_t* out, std::size_t flagStride) {
+    bool any = false;
+    for (int q = 0; q < n && !any; ++q)
+      for (int g = 0; g < (w + kSeg - 1) / kSeg; ++g)
+        any |= in[std::size_t(q) * flagStride + std::size_t(g)] != 0;
+    if (!any) return;
+    Scratch& s = scratch_.local();
+    ensure(s, std::max(ny, nz));
+    envelopeTile(s, height, feature, base, stride, n, w, in, out, flagStride, limit2, none, window);
+  };
   parallel::forEach(
       0, tiles * std::size_t(nz),
       [&](std::size_t t) {
         const std::size_t k = t / tiles, i0 = (t % tiles) * kTile;
         const int w = int(std::min<std::size_t>(kTile, nx - i0));
         const std::size_t at = std::size_t(ny) * k * S + (t % tiles) * std::size_t(tileSegs);
-        const std::uint8_t* in = segX_.data() + at;
-        bool any = false;
-        for (int j = 0; j < ny && !any; ++j)
-          for (int q = 0; q < (w + kSeg - 1) / kSeg; ++q) any |= in[std::size_t(j) * S + std::size_t(q)] != 0;
-        if (!any) return;
-        Scratch& s = scratch_.local();
-        ensure(s, std::max(ny, nz));
-        envelopeTile(s, height, feature, i0 + sz * k, sy, ny, w, in, segY_.data() + at, S, limit2, none,
-                     window);
+        tilePass(i0 + sz * k, sy, ny, w, segX_.data() + at, segY_.data() + at, S);
       },
       4);
 
@@ -647,17 +652,7 @@ void FeatureTransform::fill(const Workspace& ws, float maxDistance, float clampC
         const std::size_t j = t / tiles, i0 = (t % tiles) * kTile;
         const int w = int(std::min<std::size_t>(kTile, nx - i0));
         const std::size_t at = j * S + (t % tiles) * std::size_t(tileSegs);
-        const std::uint8_t* in = segY_.data() + at;
-        const std::size_t fs = std::size_t(ny) * S;
-        bool any = false;
-        for (int k = 0; k < nz && !any; ++k)
-          for (int q = 0; q < (w + kSeg - 1) / kSeg; ++q)
-            any |= in[std::size_t(k) * fs + std::size_t(q)] != 0;
-        if (!any) return;
-        Scratch& s = scratch_.local();
-        ensure(s, std::max(ny, nz));
-        envelopeTile(s, height, feature, i0 + sy * j, sz, nz, w, in, segZ_.data() + at, fs, limit2, none,
-                     window);
+        tilePass(i0 + sy * j, sz, nz, w, segY_.data() + at, segZ_.data() + at, sliceFlags);
       },
       4);
 
