@@ -107,17 +107,23 @@ const Case kCases[] = {
     {"bubble", testfields::sphere({0.5f, 0.5f, 0.5f}, 0.3f), true},
 };
 
+// The bounds issues 2 and 3 set for every fill, in h: signs everywhere; pinned points and the 5 h band
+// (issue 2); within 3 h max and mean, and the whole-grid mean (issue 3).
+void expectIssueBounds(const Errors& e) {
+  EXPECT_EQ(e.wrongSigns, 0);
+  EXPECT_LE(e.pinnedMax, 0.1);
+  EXPECT_LE(e.band5Max, 0.5);
+  EXPECT_LE(e.bandMax, 0.25);
+  EXPECT_LE(e.bandMean, 0.03);
+  EXPECT_LE(e.gridMean, 0.1);
+}
+
 class ExactField : public ::testing::TestWithParam<int> {};
 
 TEST_P(ExactField, MatchesAnalyticDistance) {
   const Case& c = kCases[GetParam()];
   const Errors e = run(c, 64);
-  EXPECT_EQ(e.wrongSigns, 0);
-  EXPECT_LE(e.pinnedMax, 0.1);  // issue 2
-  EXPECT_LE(e.band5Max, 0.5);   // issue 2
-  EXPECT_LE(e.bandMax, 0.25);   // issue 3
-  EXPECT_LE(e.bandMean, 0.03);  // issue 3
-  EXPECT_LE(e.gridMean, 0.1);   // issue 3
+  expectIssueBounds(e);
   // What this implementation reaches (measured at 64^3, with a margin): see the printed numbers.
   EXPECT_LE(e.pinnedMax, 0.08);
   EXPECT_LE(e.band5Max, 0.2);
@@ -138,12 +144,7 @@ TEST_P(FeatureTransformField, MatchesAnalyticDistance) {
   s.strategy = "feature_transform";
   for (int n : {64, 96}) {
     const Errors e = run(c, n, s);
-    EXPECT_EQ(e.wrongSigns, 0);
-    EXPECT_LE(e.pinnedMax, 0.1);  // issue 2
-    EXPECT_LE(e.band5Max, 0.5);   // issue 2
-    EXPECT_LE(e.bandMax, 0.25);   // issue 3
-    EXPECT_LE(e.bandMean, 0.03);  // issue 3
-    EXPECT_LE(e.gridMean, 0.1);   // issue 3
+    expectIssueBounds(e);
     // What this implementation reaches (64^3 and 96^3, with a margin): see the printed numbers.
     EXPECT_LE(e.pinnedMax, 0.08);
     EXPECT_LE(e.band5Max, 0.3);
