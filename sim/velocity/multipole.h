@@ -38,8 +38,8 @@ struct Index {
   static constexpr int S = countUpTo(P);
   std::array<std::array<int, 3>, S> n{};
   std::array<int, S> order{}, axis{}, prev{}, prev2{};  // n = prev + e_axis; prev2 = prev - e_axis (S: none)
-  std::array<float, S> coef{}, div{};  // prev's axis component (0 when prev2 is absent); n's axis component
-  std::array<double, S> invDiv{};      // 1 / div (1 for n = 0)
+  std::array<float, S> coef{};                          // prev's axis component (0 when prev2 is absent)
+  std::array<double, S> invDiv{};            // 1 / n's axis component (1 for n = 0): monomials divide by it
   std::array<std::array<int, 3>, S> plus{};  // index of n + e_a, -1 beyond order P
   int lookup[P + 1][P + 1][P + 1]{};
 
@@ -72,7 +72,6 @@ struct Index {
       --p[ax];
       axis[i] = ax;
       prev[i] = lookup[p[0]][p[1]][p[2]];
-      div[i] = float(m[ax]);
       invDiv[i] = 1.0 / double(m[ax]);
       coef[i] = float(p[ax]);
       if (p[ax] > 0) {

@@ -4,9 +4,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
-#include <cstring>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_sort.h>
@@ -28,8 +28,8 @@ constexpr int kMortonBits = 21;  // per axis: 63-bit keys
 // enough for M2L (a few pair sums cost less than one translation).
 constexpr std::uint32_t kDirectBelow = 8;
 constexpr float kGaussianFarCores = 5.0f;  // Gaussian far field only beyond 5 delta (kernel = 1/r^3 to 2e-5)
-// Nearer than 2^-10 of the source box, pairs are split or summed directly: it bounds q^(P+1) in the M2L
-// (q = 1 / distance, scaled units) far below float's range.
+// Nearer than 2^-10 of the box of sources and targets, pairs are split or summed directly: it bounds q^(P+1)
+// in the M2L (q = 1 / distance, scaled units) far below float's range.
 constexpr float kMinFarDistance2 = 1.0f / (1024.0f * 1024.0f);
 
 constexpr int kBoxFields = 8;  // Tree::box: centre (3), radius, half extents (3), padding
