@@ -12,10 +12,22 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The simulation produced a non-finite value; the message names the stage and step.
-class NonFiniteError : public std::runtime_error {
+// The simulation went bad (exit code 1); the message names the stage, the step and the quantity.
+class SimulationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// The simulation produced a non-finite value.
+class NonFiniteError : public SimulationError {
+ public:
+  using SimulationError::SimulationError;
+};
+
+// A health check failed: energy growing in an inviscid run, negative kinetic energy, a collapsing time step.
+class UnstableError : public SimulationError {
+ public:
+  using SimulationError::SimulationError;
 };
 
 // "file: field: message" with empty parts left out.

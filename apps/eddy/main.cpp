@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   } catch (const eddy::InputError& e) {
     std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
     return 2;
-  } catch (const eddy::NonFiniteError& e) {
+  } catch (const eddy::SimulationError& e) {
     std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
     return 1;
   } catch (const std::bad_alloc&) {
