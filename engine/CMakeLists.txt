@@ -4,6 +4,8 @@ add_library(eddy_engine STATIC
   parameters.cpp
   profiler.cpp
   image.cpp
+  json_input.cpp
+  memory.cpp
   npy.cpp
   scene.cpp
 )

@@ -1,10 +1,14 @@
 #include "engine/scene.h"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "engine/error.h"
+#include "engine/json_input.h"
 
 namespace eddy {
 namespace {
@@ -45,8 +49,8 @@ double FieldReader::number(const std::string& key, double min, double max, std::
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
   if (!v->is_number()) {
-    throw InputError(
-        describe(file_, field(key), "expected a number in " + range(min, max, unit) + ", got " + v->dump()));
+    throw InputError(describe(file_, field(key),
+                              "expected a number in " + range(min, max, unit) + ", got " + excerpt(*v)));
   }
   const double x = v->get<double>();
   if (!std::isfinite(x) || x < min || x > max) {
@@ -60,13 +64,15 @@ int FieldReader::integer(const std::string& key, int min, int max, std::optional
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
   if (!v->is_number_integer()) {
-    throw InputError(
-        describe(file_, field(key), "expected an integer in " + range(min, max, "") + ", got " + v->dump()));
+    throw InputError(describe(file_, field(key),
+                              "expected an integer in " + range(min, max, "") + ", got " + excerpt(*v)));
   }
-  const long long x = v->get<long long>();
-  if (x < min || x > max) {
+  // Unsigned values above 2^63 would wrap as long long; anything above INT_MAX is out of range anyway.
+  const bool huge = v->is_number_unsigned() && v->get<std::uint64_t>() > std::uint64_t(INT_MAX);
+  const long long x = huge ? 0 : v->get<long long>();
+  if (huge || x < min || x > max) {
     throw InputError(
-        describe(file_, field(key), std::to_string(x) + " is out of range; allowed " + range(min, max, "")));
+        describe(file_, field(key), excerpt(*v) + " is out of range; allowed " + range(min, max, "")));
   }
   return int(x);
 }
@@ -75,7 +81,7 @@ bool FieldReader::boolean(const std::string& key, std::optional<bool> def) {
   const nlohmann::json* v = get(key, !def);
   if (!v) return *def;
   if (!v->is_boolean())
-    throw InputError(describe(file_, field(key), "expected true or false, got " + v->dump()));
+    throw InputError(describe(file_, field(key), "expected true or false, got " + excerpt(*v)));
   return v->get<bool>();
 }
 
@@ -85,7 +91,7 @@ glm::vec3 FieldReader::vec3(const std::string& key, double min, double max, std:
   if (!v) return *def;
   if (!v->is_array() || v->size() != 3 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
       !(*v)[2].is_number()) {
-    throw InputError(describe(file_, field(key), "expected [x, y, z] numbers, got " + v->dump()));
+    throw InputError(describe(file_, field(key), "expected [x, y, z] numbers, got " + excerpt(*v)));
   }
   glm::vec3 r;
   for (int i = 0; i < 3; ++i) {
@@ -106,13 +112,13 @@ std::string FieldReader::text(const std::string& key, const std::vector<std::str
   if (!v) return *def;
   std::string known;
   for (const auto& c : choices) known += (known.empty() ? "" : ", ") + c;
-  if (!v->is_string()) throw InputError(describe(file_, field(key), "expected a string, got " + v->dump()));
+  if (!v->is_string()) throw InputError(describe(file_, field(key), "expected a string, got " + excerpt(*v)));
   const std::string s = v->get<std::string>();
   if (choices.empty()) return s;
   for (const auto& c : choices) {
     if (c == s) return s;
   }
-  throw InputError(describe(file_, field(key), "'" + s + "' is not one of: " + known));
+  throw InputError(describe(file_, field(key), excerpt(*v) + " is not one of: " + known));
 }
 
 void FieldReader::finish() const {
@@ -126,24 +132,7 @@ void FieldReader::finish() const {
 }
 
 SceneFile parseScene(const std::string& text, const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // e.byte is the offset; turn it into line:column for the user.
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    throw InputError(describe(path, "",
-                              "malformed JSON at line " + std::to_string(line) + ", column " +
-                                  std::to_string(col) + ": " + e.what()));
-  }
+  const nlohmann::json j = parseJson(text, path);
   FieldReader r(j, path, "");
   SceneFile s;
   s.path = path;
@@ -176,11 +165,23 @@ SceneFile parseScene(const std::string& text, const std::string& path) {
 }
 
 SceneFile loadSceneFile(const std::string& path) {
-  std::ifstream in(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(describe(path, "", "is a directory, not a scene file"));
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(describe(path, "", "cannot open scene file (does it exist?)"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseScene(ss.str(), path);
+  // Read in chunks up to the cap, so that /dev/zero or a huge file is refused without reading it all.
+  std::string text;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, std::size_t(in.gcount()));
+    if (text.size() > kMaxSceneBytes) {
+      throw InputError(
+          describe(path, "", "scene file is larger than " + std::to_string(kMaxSceneBytes >> 20) + " MiB"));
+    }
+  }
+  if (in.bad()) throw InputError(describe(path, "", "cannot read scene file"));
+  return parseScene(text, path);
 }
 
 nlohmann::json toJson(const SceneFile& s) {

@@ -23,6 +23,8 @@
 namespace eddy {
 
 inline constexpr int kSceneVersion = 1;
+// Largest scene file read (the shipped scenes are a few KB).
+inline constexpr std::size_t kMaxSceneBytes = std::size_t(16) << 20;
 
 class FieldReader {
  public:
@@ -64,8 +66,9 @@ struct SceneFile {
   nlohmann::json render = nlohmann::json::object();
 };
 
-// Reads and checks the top level. Throws InputError for a missing file, malformed JSON (with line and
-// column), an unknown top-level key, a wrong version or a field of the wrong type.
+// Reads and checks the top level. Throws InputError for a missing file, a file over kMaxSceneBytes,
+// malformed JSON (with line and column), nesting deeper than kMaxJsonDepth, a number that overflows a double
+// (naming its field), an unknown top-level key, a wrong version or a field of the wrong type.
 SceneFile loadSceneFile(const std::string& path);
 SceneFile parseScene(const std::string& text, const std::string& path);
 nlohmann::json toJson(const SceneFile& scene);
