@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "engine/json_input.h"
 
 namespace eddy {
 namespace {
@@ -172,6 +173,7 @@ void ParameterSet::setNumber(const std::string& name, double v, const std::strin
   }
   values_[it->second].real = v;
   values_[it->second].userSet = true;
+  values_[it->second].origin = source;
 }
 
 void ParameterSet::setChoice(const std::string& name, const std::string& v) {
@@ -198,19 +200,24 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
     case ParameterType::Integer:
       if (!value.is_number()) {
         throw InputError(
-            describe(source, name, "expected a number in " + rangeText(s) + ", got " + value.dump()));
+            describe(source, name, "expected a number in " + rangeText(s) + ", got " + excerpt(value)));
       }
       setNumber(name, value.get<double>(), source);
       return;
     case ParameterType::Bool:
+      // true, false, or exactly the integers 0 and 1 (compared without narrowing: 4294967297 is not 1).
       if (value.is_boolean()) {
         val.real = value.get<bool>() ? 1.0 : 0.0;
-      } else if (value.is_number_integer() && (value.get<int>() == 0 || value.get<int>() == 1)) {
-        val.real = value.get<int>();
+      } else if (value.is_number_unsigned() && value.get<std::uint64_t>() <= 1) {
+        val.real = double(value.get<std::uint64_t>());
+      } else if (value.is_number_integer() && !value.is_number_unsigned() && value.get<std::int64_t>() >= 0 &&
+                 value.get<std::int64_t>() <= 1) {
+        val.real = double(value.get<std::int64_t>());
       } else {
-        throw InputError(describe(source, name, "expected true or false, got " + value.dump()));
+        throw InputError(describe(source, name, "expected true or false (or 0 or 1), got " + excerpt(value)));
       }
       val.userSet = true;
+      val.origin = source;
       return;
     case ParameterType::Choice: {
       std::string known;
@@ -220,11 +227,12 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
           if (c == value.get<std::string>()) {
             val.text = c;
             val.userSet = true;
+            val.origin = source;
             return;
           }
         }
       }
-      throw InputError(describe(source, name, value.dump() + " is not one of: " + known));
+      throw InputError(describe(source, name, excerpt(value) + " is not one of: " + known));
     }
     case ParameterType::Vec3: {
       if (!value.is_array() || value.size() != 3 || !value[0].is_number() || !value[1].is_number() ||
@@ -243,6 +251,7 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
       }
       val.vec = v;
       val.userSet = true;
+      val.origin = source;
       return;
     }
   }
@@ -251,13 +260,14 @@ void ParameterSet::set(const std::string& name, const nlohmann::json& value, con
 void ParameterSet::assign(const std::string& assignment, const std::string& source) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw InputError(describe(source, "", "expected key=value, got '" + assignment + "'"));
+    throw InputError(describe(source, "", "expected key=value, got '" + excerpt(assignment) + "'"));
   }
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;  // a bare word such as a solver name
-  set(key, value, source);
+  if (!has(key)) set(key, nullptr, source);  // the unknown-parameter error, before parsing the value
+  std::optional<nlohmann::json> value = parseJsonIfJson(text, source, key);
+  if (!value) value = text;  // a bare word such as a solver name
+  set(key, *value, source + " " + excerpt(assignment));
 }
 
 void ParameterSet::setAll(const nlohmann::json& object, const std::string& source,
@@ -273,6 +283,7 @@ void ParameterSet::setAll(const nlohmann::json& object, const std::string& sourc
     }
     try {
       set(key, value, "");
+      values_[index_.at(key)].origin = source;
     } catch (const InputError& e) {
       // Re-issue with the file and full field path.
       std::string msg = e.what();
@@ -287,6 +298,43 @@ void ParameterSet::setDefault(const std::string& name, double v) {
   const std::size_t n = index_.at(name);
   specs_[n].defaultReal = v;
   if (!values_[n].userSet) values_[n].real = v;
+}
+
+std::string ParameterSet::origin(const std::string& name) const {
+  const Value& v = values_[index_.at(name)];
+  return v.userSet ? v.origin : std::string();
+}
+
+std::string ParameterSet::describeValues(const std::vector<std::string>& names) const {
+  std::string text;
+  for (const std::string& name : names) {
+    if (!has(name)) continue;
+    const ParameterSpec& s = spec(name);
+    const Value& v = values_[index_.at(name)];
+    std::string value;
+    switch (s.type) {
+      case ParameterType::Real:
+        value = formatNumber(v.real);
+        break;
+      case ParameterType::Integer:
+        value = std::to_string(std::int64_t(v.real));
+        break;
+      case ParameterType::Bool:
+        value = v.real != 0.0 ? "true" : "false";
+        break;
+      case ParameterType::Choice:
+        value = v.text;
+        break;
+      case ParameterType::Vec3:
+        value =
+            "[" + formatNumber(v.vec.x) + ", " + formatNumber(v.vec.y) + ", " + formatNumber(v.vec.z) + "]";
+        break;
+    }
+    if (!s.unit.empty()) value += " " + s.unit;
+    const std::string from = !v.userSet ? "default" : v.origin.empty() ? "set" : "from " + v.origin;
+    text += (text.empty() ? "" : ", ") + name + " = " + value + " (" + from + ")";
+  }
+  return text;
 }
 
 nlohmann::json ParameterSet::toJson() const {
@@ -321,6 +369,7 @@ void ParameterSet::resetToDefaults() {
     values_[n].vec = specs_[n].defaultVec;
     values_[n].text = specs_[n].defaultChoice;
     values_[n].userSet = false;
+    values_[n].origin.clear();
   }
 }
 

@@ -68,6 +68,11 @@ class ParameterSet {
   void setAll(const nlohmann::json& object, const std::string& source, const std::string& fieldPrefix);
   // Has the value been set by the user (scene file or --set), rather than left at its default?
   bool isSet(const std::string& name) const;
+  // Where the value came from: the scene file, "--set key=value", or "" for the default.
+  std::string origin(const std::string& name) const;
+  // "grid.spacing = 0.0001 m (from --set grid.spacing=0.0001), grid.max_points = 33554432 points (default)"
+  // for error messages; undeclared names are skipped.
+  std::string describeValues(const std::vector<std::string>& names) const;
   // Changes the default (and the value, if the user has not set it). For defaults that depend on the scene.
   void setDefault(const std::string& name, double v);
 
@@ -80,6 +85,7 @@ class ParameterSet {
     glm::vec3 vec{0.0f};
     std::string text;
     bool userSet = false;
+    std::string origin;  // the source given to set(), when userSet
   };
   std::size_t declare(ParameterSpec spec);
   std::size_t find(const std::string& name, ParameterType type) const;
