@@ -24,7 +24,8 @@ struct Image {
   void flipVertically();
 };
 
-// Throws InputError naming the path on failure.
+// writePng throws OutputError naming the path when the file cannot be created or fully written;
+// readPng throws InputError naming the path.
 void writePng(const std::string& path, const Image& image);
 Image readPng(const std::string& path);
 

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -14,8 +16,19 @@ struct NpyArray {
   std::vector<float> data;         // C order
 };
 
-// Throws InputError naming the file and what is wrong (not .npy, wrong dtype, Fortran order, truncated).
+// Most dimensions a shape may have (NumPy's own limit).
+inline constexpr std::size_t kNpyMaxDimensions = 32;
+// Longest header accepted (NumPy writes under 100 bytes for a float32 array; it reads at most 10000).
+inline constexpr std::uint32_t kNpyMaxHeaderBytes = 1u << 16;
+
+// Throws InputError naming the file and what is wrong (not .npy, wrong dtype, Fortran order, a malformed
+// header or shape, truncated). The declared data must be present in the file and fit the memory budget
+// (engine/memory.h) before anything is allocated for it; data is read in bounded chunks.
 NpyArray readNpy(const std::string& path);
+// The same from a stream; `size` is the stream's length in bytes when known (else UINT64_MAX), `name` names
+// it in errors.
+NpyArray readNpy(std::istream& in, std::uint64_t size, const std::string& name);
+// Throws OutputError naming the file when it cannot be created or fully written.
 void writeNpy(const std::string& path, const std::vector<std::size_t>& shape, const float* data);
 
 // A 3-D array of shape (nz, ny, nx) as a grid (x fastest) with the given spacing and origin, and back.

@@ -82,7 +82,7 @@ TEST(Image, PngRoundTripAndFlip) {
   EXPECT_EQ(flipped.pixel(1, 0)[1], 100);
   EXPECT_EQ(flipped.pixel(1, 1)[1], 0);
   std::filesystem::remove(path);
-  EXPECT_THROW(writePng("/nonexistent/dir/x.png", img), InputError);
+  EXPECT_THROW(writePng("/nonexistent/dir/x.png", img), OutputError);
 }
 
 }  // namespace
