@@ -2,9 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <vector>
+
+#include <glm/common.hpp>
+#include <glm/vec3.hpp>
 
 #include "engine/error.h"
+#include "engine/memory.h"
 #include "engine/parallel.h"
 
 namespace eddy {
@@ -41,6 +47,43 @@ inline float clampQ(float q, int n) {
 
 }  // namespace
 
+namespace {
+
+constexpr std::size_t kBytesPerPoint = 16;  // density and SDF floats plus the surface workspace
+
+std::string metres(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g m", v);
+  return text;
+}
+
+// Refuses a grid of dims[0] x dims[1] x dims[2] points (as doubles, so that no product wraps) when it exceeds
+// grid.max_points or the machine's memory. `what` describes how the size came about.
+void checkGridSize(const double dims[3], const GridFit& fit, const std::string& what) {
+  const double count = dims[0] * dims[1] * dims[2];
+  char shape[160];
+  std::snprintf(shape, sizeof shape, "%.0f x %.0f x %.0f = %.4g points", dims[0], dims[1], dims[2], count);
+  const std::vector<std::string> params = {"grid.spacing", "grid.max_points"};
+  if (count > double(fit.maxPoints)) {
+    throw InputError(
+        describe("", "grid.max_points",
+                 what + " needs " + shape + ", more than grid.max_points = " + std::to_string(fit.maxPoints) +
+                     "; increase grid.spacing or raise grid.max_points"),
+        params);
+  }
+  const double bytes = count * double(kBytesPerPoint);
+  if (bytes > double(memoryBudgetBytes())) {
+    throw InputError(
+        describe("", "grid.max_points",
+                 what + " needs " + shape + " (about " + formatBytes(bytes) +
+                     "), more than the memory budget of " + formatBytes(double(memoryBudgetBytes())) +
+                     " (half this machine's memory); increase grid.spacing"),
+        params);
+  }
+}
+
+}  // namespace
+
 GridGeometry fitGrid(const Vortons& v, float kernelScale, const GridFit& fit) {
   GridGeometry g;
   g.spacing = fit.spacing;
@@ -49,36 +92,49 @@ GridGeometry fitGrid(const Vortons& v, float kernelScale, const GridFit& fit) {
     g.origin = glm::vec3(-0.5f * fit.spacing * float(fit.multiple - 1));
     return g;
   }
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  glm::dvec3 lo(INFINITY), hi(-INFINITY);
   for (std::size_t i = 0; i < v.size(); ++i) {
-    const float r = kernelScale * v.radius[i];
-    lo = glm::min(lo, v.position[i] - r);
-    hi = glm::max(hi, v.position[i] + r);
+    const double r = double(kernelScale) * double(v.radius[i]);
+    lo = glm::min(lo, glm::dvec3(v.position[i]) - r);
+    hi = glm::max(hi, glm::dvec3(v.position[i]) + r);
   }
-  const float pad = float(fit.paddingCells) * fit.spacing;
+  if (!std::isfinite(lo.x + lo.y + lo.z + hi.x + hi.y + hi.z))
+    throw NonFiniteError("stage splat: a vorton position or core radius is not finite");
+  const double pad = double(fit.paddingCells) * fit.spacing;
   lo -= pad;
   hi += pad;
-  std::size_t count = 1;
-  int dims[3];
+  double cells[3], dims[3];
   for (int a = 0; a < 3; ++a) {
-    const double cells = std::ceil((hi[a] - lo[a]) / fit.spacing);
-    if (!(cells < 1e6)) throw NonFiniteError("grid fit: vortons spread over a non-finite or enormous box");
-    int n = int(cells) + 1;
-    n = (n + fit.multiple - 1) / fit.multiple * fit.multiple;
-    dims[a] = n;
-    count *= std::size_t(n);
+    cells[a] = std::ceil((hi[a] - lo[a]) / fit.spacing);
+    dims[a] = std::ceil((cells[a] + 1.0) / fit.multiple) * fit.multiple;
+  }
+  char box[160];
+  std::snprintf(box, sizeof box, "%.4g x %.4g x %.4g m", hi.x - lo.x, hi.y - lo.y, hi.z - lo.z);
+  checkGridSize(dims, fit,
+                std::string("the density grid (stage splat) over the vortons' ") + box +
+                    " at grid.spacing = " + metres(fit.spacing));
+  for (int a = 0; a < 3; ++a) {
     // Centre the rounded-up grid on the vortons' box.
-    lo[a] -= 0.5f * fit.spacing * float(n - 1 - int(cells));
+    lo[a] -= 0.5 * fit.spacing * (dims[a] - 1.0 - cells[a]);
   }
-  if (count > fit.maxPoints) {
-    throw InputError(describe("", "grid.spacing",
-                              "the density grid would need " + std::to_string(dims[0]) + "x" +
-                                  std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
-                                  " points, more than grid.max_points = " + std::to_string(fit.maxPoints) +
-                                  "; increase grid.spacing"));
+  g.shape = {int(dims[0]), int(dims[1]), int(dims[2])};
+  g.origin = glm::vec3(lo);
+  return g;
+}
+
+GridGeometry fixedGrid(glm::vec3 min, glm::vec3 max, const GridFit& fit) {
+  GridGeometry g;
+  g.spacing = fit.spacing;
+  g.origin = min;
+  double dims[3];
+  for (int a = 0; a < 3; ++a) {
+    dims[a] = std::floor((double(max[a]) - double(min[a])) / fit.spacing) + 1.0;
+    if (!(dims[a] >= 1.0))
+      throw InputError(describe("", "grid.max", "must exceed grid.min in every component"));
   }
-  g.shape = {dims[0], dims[1], dims[2]};
-  g.origin = lo;
+  checkGridSize(dims, fit,
+                "the fixed density grid (grid.min to grid.max) at grid.spacing = " + metres(fit.spacing));
+  g.shape = {int(dims[0]), int(dims[1]), int(dims[2])};
   return g;
 }
 

@@ -24,8 +24,12 @@ struct GridFit {
 };
 
 // Geometry of a grid that holds every vorton's splat support plus padding. Throws InputError naming
-// grid.spacing when the grid would exceed maxPoints.
+// grid.max_points (with grid.spacing and grid.max_points as its parameters()) when the grid would exceed
+// maxPoints or half the machine's memory, and NonFiniteError when a position is not finite. Sizes are
+// computed in doubles, so no product wraps.
 GridGeometry fitGrid(const Vortons& v, float kernelScale, const GridFit& fit);
+// The fixed grid from min to max (grid.mode = fixed), checked the same way.
+GridGeometry fixedGrid(glm::vec3 min, glm::vec3 max, const GridFit& fit);
 
 class DensitySplatter {
  public:
