@@ -16,6 +16,18 @@ namespace {
 
 constexpr int kMaxEmitterVortons = 2'000'000;
 
+// Refuses an emitter whose `count` vortons would take the scene past the budget.
+void checkBudget(std::size_t have, double count, const ParticleBudget& budget, const std::string& file,
+                 const std::string& field) {
+  if (double(have) + count <= double(budget.maxVortons)) return;
+  throw InputError(
+      describe(file, field,
+               "this emitter would make about " + std::to_string(std::llround(count)) +
+                   " vortons, taking the scene to " + std::to_string(std::llround(double(have) + count)) +
+                   ", more than the budget of " + std::to_string(budget.maxVortons) +
+                   " vortons for all emitters and operations together; use fewer or coarser emitters"));
+}
+
 // Two unit vectors completing axis to a right-handed frame (e1 x e2 = axis).
 void basis(const glm::vec3& axis, glm::vec3& e1, glm::vec3& e2) {
   const glm::vec3 helper = std::abs(axis.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
@@ -90,7 +102,10 @@ void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed) {
   }
 }
 
-float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out, std::uint64_t seed) {
+float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out, std::uint64_t seed,
+                const ParticleBudget& budget) {
+  if (!emitters.is_array())
+    throw InputError(describe(file, "emitters", "expected an array of emitter objects"));
   float maxExcess = 0.0f;
   for (std::size_t n = 0; n < emitters.size(); ++n) {
     const std::string prefix = "emitters[" + std::to_string(n) + "]";
@@ -113,7 +128,11 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
       v.vortons = r.integer("vortons", 16, kMaxEmitterVortons, v.vortons);
       v.densityExcess = float(r.number("density_excess", -1e4, 1e4, 0.0, "kg/m^3"));
       r.finish();
+      // The ring makes about `vortons` (at least 8 rings of one cross-section).
+      checkBudget(out.size(), std::max(double(v.vortons), 8.0 * 5.0), budget, file, prefix + ".vortons");
+      const std::size_t before = out.size();
       emit(v, out);
+      checkBudget(before, double(out.size() - before), budget, file, prefix + ".vortons");
       maxExcess = std::max(maxExcess, std::abs(v.densityExcess));
     } else {
       DensityBall b;
@@ -131,7 +150,10 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
                                       "); increase spacing to at least " +
                                       std::to_string(b.radius * std::cbrt(4.19 / kMaxEmitterVortons))));
       }
+      checkBudget(out.size(), count, budget, file, prefix + ".spacing");
+      const std::size_t before = out.size();
       emit(b, out, seed + n);
+      checkBudget(before, double(out.size() - before), budget, file, prefix + ".spacing");
       maxExcess = std::max(maxExcess, std::abs(b.densityExcess));
     }
   }

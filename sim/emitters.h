@@ -16,6 +16,7 @@
 #include <glm/vec3.hpp>
 #include <nlohmann/json_fwd.hpp>
 
+#include "sim/budgets.h"
 #include "sim/vortons.h"
 
 namespace eddy {
@@ -42,8 +43,10 @@ void emit(const VortexRing& ring, Vortons& out);
 void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed = 1);
 
 // Reads the scene's "emitters" array and appends every emitter's vortons. Returns the largest density excess
-// any emitter gives (0 if none), which sets the default liquid threshold.
-float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out,
-                std::uint64_t seed = 1);
+// any emitter gives (0 if none), which sets the default liquid threshold. Throws InputError naming the
+// emitter when the vortons of all emitters together (with those already in `out`) would pass
+// budget.maxVortons, before emitting them.
+float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons& out, std::uint64_t seed = 1,
+                const ParticleBudget& budget = {});
 
 }  // namespace eddy

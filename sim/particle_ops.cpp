@@ -43,8 +43,13 @@ void basis(const glm::vec3& axis, glm::vec3& e1, glm::vec3& e2) {
 
 }  // namespace
 
-void ParticleOps::load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed) {
+void ParticleOps::load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed,
+                       const ParticleBudget& budget) {
   ops_.clear();
+  file_ = file;
+  budget_ = budget;
+  if (!operations.is_array())
+    throw InputError(describe(file, "operations", "expected an array of operation objects"));
   for (std::size_t n = 0; n < operations.size(); ++n) {
     const std::string prefix = "operations[" + std::to_string(n) + "]";
     FieldReader r(operations[n], file, prefix);
@@ -106,6 +111,13 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
       op.core = float(r.number("core_radius", 1e-5, 1e3, 0.25 * op.radius, "m"));
       if (op.core > op.radius)
         throw InputError(describe(file, prefix + ".core_radius", "must not exceed radius"));
+      op.ringVortons = std::size_t(std::max(6.0, std::round(2.0 * std::numbers::pi * op.radius / op.core)));
+      if (op.ringVortons > budget_.maxVortons) {
+        throw InputError(describe(file, prefix + ".core_radius",
+                                  "each shed ring would hold " + std::to_string(op.ringVortons) +
+                                      " vortons (2 pi radius / core_radius), more than the budget of " +
+                                      std::to_string(budget_.maxVortons) + " vortons; increase core_radius"));
+      }
       op.density = float(r.number("density_excess", -1e5, 1e5, 0.0, "kg/m^3"));
     }
     r.finish();
@@ -135,8 +147,23 @@ glm::vec3 ParticleOps::samplePosition(Op& op) {
   }
 }
 
-void ParticleOps::emit(Op& op, int n, Vortons& v, Tracers& t) {
-  for (int i = 0; i < n; ++i) {
+void ParticleOps::checkBudget(std::size_t index, const char* field, double n, const Vortons& v,
+                              const Tracers& t) const {
+  const bool vortons = ops_[index].target == ParticleTarget::Vortons;
+  const double have = double(vortons ? v.size() : t.size());
+  const std::size_t limit = vortons ? budget_.maxVortons : budget_.maxTracers;
+  if (have + n <= double(limit)) return;
+  const char* kind = vortons ? "vortons" : "tracers";
+  throw InputError(describe(file_, "operations[" + std::to_string(index) + "]." + field,
+                            "emitting " + std::to_string(std::llround(n)) + " more " + kind + " (with " +
+                                std::to_string(std::llround(have)) + " live) would pass the budget of " +
+                                std::to_string(limit) + " " + kind +
+                                " for the whole scene; lower the count or rate, or remove old particles "
+                                "with kill_age"));
+}
+
+void ParticleOps::emit(Op& op, std::size_t n, Vortons& v, Tracers& t) {
+  for (std::size_t i = 0; i < n; ++i) {
     const glm::vec3 x = samplePosition(op);
     if (op.target == ParticleTarget::Tracers) {
       t.add(x);
@@ -172,8 +199,11 @@ void ParticleOps::emitJetRing(Op& op, Vortons& v) {
 }
 
 void ParticleOps::emitInitial(Vortons& v, Tracers& t) {
-  for (Op& op : ops_) {
-    if (op.kind == Kind::Emit && op.count > 0) emit(op, op.count, v, t);
+  for (std::size_t i = 0; i < ops_.size(); ++i) {
+    Op& op = ops_[i];
+    if (op.kind != Kind::Emit || op.count <= 0) continue;
+    checkBudget(i, "count", double(op.count), v, t);
+    emit(op, std::size_t(op.count), v, t);
   }
 }
 
@@ -189,17 +219,20 @@ void ParticleOps::apply(double dt, Vortons& v, Tracers& t) {
   const float fdt = float(dt);
   for (float& a : v.age) a += fdt;
   for (float& a : t.age) a += fdt;
-  for (Op& op : ops_) {
+  for (std::size_t index = 0; index < ops_.size(); ++index) {
+    Op& op = ops_[index];
     switch (op.kind) {
       case Kind::Emit: {
         op.carry += op.rate * dt;
-        const int n = int(std::floor(op.carry + kCarrySlack));
-        op.carry -= n;
-        emit(op, n, v, t);
+        const double due = std::floor(op.carry + kCarrySlack);
+        checkBudget(index, "rate", due, v, t);
+        op.carry -= due;
+        emit(op, std::size_t(due), v, t);
         break;
       }
       case Kind::Jet: {
         op.carry += op.speed * dt / op.core;  // rings due: one per core radius of travel
+        checkBudget(index, "speed", std::floor(op.carry + kCarrySlack) * double(op.ringVortons), v, t);
         while (op.carry >= 1.0 - kCarrySlack) {
           op.carry -= 1.0;
           emitJetRing(op, v);

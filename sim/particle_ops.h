@@ -22,6 +22,7 @@
 #include <glm/vec3.hpp>
 #include <nlohmann/json_fwd.hpp>
 
+#include "sim/budgets.h"
 #include "sim/vortons.h"
 
 namespace eddy {
@@ -30,8 +31,10 @@ enum class ParticleTarget { Vortons, Tracers };
 
 class ParticleOps {
  public:
-  // Throws InputError naming the file and "operations[i].field".
-  void load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed);
+  // Throws InputError naming the file and "operations[i].field". Emission never takes the particles past
+  // `budget`: emitInitial and apply throw InputError naming the operation (and the budget) first.
+  void load(const nlohmann::json& operations, const std::string& file, std::uint64_t seed,
+            const ParticleBudget& budget = {});
   bool empty() const { return ops_.empty(); }
   std::size_t size() const { return ops_.size(); }
 
@@ -59,13 +62,18 @@ class ParticleOps {
     float temperature = 0.0f, temperatureSpread = 0.0f, fuel = 0.0f, fuelSpread = 0.0f;
     // jet
     float speed = 0.0f;
+    std::size_t ringVortons = 0;  // jet: vortons per shed ring
     std::mt19937_64 rng;
   };
-  void emit(Op& op, int n, Vortons& v, Tracers& t);
+  void emit(Op& op, std::size_t n, Vortons& v, Tracers& t);
+  // Throws when `n` more particles of op's target would pass the budget; `field` names the cause.
+  void checkBudget(std::size_t index, const char* field, double n, const Vortons& v, const Tracers& t) const;
   void emitJetRing(Op& op, Vortons& v);
   glm::vec3 samplePosition(Op& op);
 
   std::vector<Op> ops_;
+  std::string file_;
+  ParticleBudget budget_;
 };
 
 }  // namespace eddy
