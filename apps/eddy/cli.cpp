@@ -1,5 +1,7 @@
 #include "apps/eddy/cli.h"
 
+#include <charconv>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -10,6 +12,16 @@
 #include "engine/parallel.h"
 
 namespace eddy::cli {
+namespace {
+
+std::string formatLimit(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+}  // namespace
 
 std::string Args::value(const std::string& name) {
   if (done()) throw InputError(describe("", name, "needs a value"));
@@ -18,34 +30,25 @@ std::string Args::value(const std::string& name) {
 
 long long Args::integer(const std::string& name, long long min, long long max) {
   const std::string v = value(name);
-  std::size_t used = 0;
+  // The whole text must be a decimal integer: no blanks, no sign but '-', no empty string.
   long long x = 0;
-  try {
-    x = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || x < min || x > max) {
-    throw InputError(describe(
-        "", name,
-        "'" + v + "' is not an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
+  const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+  if (v.empty() || ec != std::errc() || ptr != v.data() + v.size() || x < min || x > max) {
+    throw InputError(describe("", name,
+                              "'" + excerpt(v) + "' is not an integer in [" + std::to_string(min) + ", " +
+                                  std::to_string(max) + "]"));
   }
   return x;
 }
 
 double Args::number(const std::string& name, double min, double max) {
   const std::string v = value(name);
-  std::size_t used = 0;
   double x = 0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || !(x >= min && x <= max)) {
+  const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+  if (v.empty() || ec != std::errc() || ptr != v.data() + v.size() || !(x >= min && x <= max)) {
     throw InputError(describe(
         "", name,
-        "'" + v + "' is not a number in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
+        "'" + excerpt(v) + "' is not a number in [" + formatLimit(min) + ", " + formatLimit(max) + "]"));
   }
   return x;
 }

@@ -4,6 +4,7 @@
 
 #include "apps/eddy/cli.h"
 #include "apps/eddy/commands.h"
+#include "apps/eddy/options.h"
 #include "apps/eddy/scene_options.h"
 #include "apps/eddy/scene_render.h"
 #include "engine/error.h"
@@ -34,34 +35,25 @@ options:
 }  // namespace
 
 int runRenderCommand(const std::vector<std::string>& argv) {
-  cli::Args a(argv);
-  SceneOptions o;
-  std::string out, view;
-  long long step = 0;
-  while (!a.done()) {
-    const std::string arg = a.next();
-    if (arg == "--help" || arg == "-h") {
-      std::cout << kRenderHelp;
-      return 0;
-    } else if (arg == "--step") {
-      step = a.integer(arg, 0, 10'000'000);
-    } else if (arg == "--out") {
-      out = a.value(arg);
-    } else if (arg == "--view") {
-      view = a.value(arg);
-    } else {
-      parseSceneOption(a, arg, o, "render");
-    }
+  const RenderOptions o = parseRenderOptions(argv);
+  if (o.help) {
+    std::cout << kRenderHelp;
+    return 0;
   }
-  if (out.empty() && !o.scenePath.empty()) {
-    throw InputError(describe("", "--out", "is required: the PNG file to write"));
-  }
+  const std::string& out = o.out;
+  const long long step = o.step;
   World world;
-  LoadedScene loaded = loadScene(o, world, "render");
+  LoadedScene loaded = loadScene(o.scene, world, "render");
   const Camera& camera = loaded.camera;
   RenderSettings& render = loaded.render;
-  if (!view.empty()) render.view = parseRenderView(view, "--view");
-  for (long long n = 0; n < step; ++n) world.step();
+  if (!o.view.empty()) render.view = parseRenderView(o.view, "--view");
+  for (long long n = 1; n <= step; ++n) {
+    try {
+      world.step();
+    } catch (const InputError& e) {
+      rethrowWithContext(e, world.parameters(), loaded.scene.path, "step " + std::to_string(n));
+    }
+  }
   std::unique_ptr<OffscreenRenderer> renderer;
   try {
     renderer = OffscreenRenderer::create(render.width, render.height);

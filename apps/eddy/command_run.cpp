@@ -1,8 +1,13 @@
 // eddy run SCENE.json: steps the World, writes frames, stats.jsonl and summary.json.
+//
+// Nothing completed is lost: each stats.jsonl line is flushed when its step ends; SIGINT or SIGTERM lets the
+// step in flight finish, then writes summary.json marked interrupted and exits 130 (SIGINT) or 143 (SIGTERM);
+// a second signal ends the process at once. A run that fails part way also writes summary.json (marked
+// failed, with the error) before the error is reported.
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -10,6 +15,8 @@
 
 #include "apps/eddy/cli.h"
 #include "apps/eddy/commands.h"
+#include "apps/eddy/options.h"
+#include "apps/eddy/output_file.h"
 #include "apps/eddy/scene_options.h"
 #include "engine/error.h"
 #include "engine/image.h"
@@ -38,11 +45,51 @@ options:
   --quiet            no progress line and no timing table
   --list-parameters  print every declared parameter with its range, unit and description, then exit
   --help             this text
+
+Each stats.jsonl line is flushed when its step ends. SIGINT (Ctrl-C) or SIGTERM finishes the step in flight,
+writes summary.json with "status": "interrupted" and exits 130 (SIGINT) or 143 (SIGTERM); a second signal
+stops at once. Exit codes: 0 done, 2 bad input, 1 a failed write, simulation or internal error.
 )";
+
+volatile std::sig_atomic_t gSignal = 0;
+
+extern "C" void onSignal(int signal) {
+  gSignal = signal;
+}
+
+// Catches SIGINT and SIGTERM for the lifetime of the run; SA_RESETHAND makes a second signal act as usual.
+class InterruptGuard {
+ public:
+  InterruptGuard() {
+    gSignal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = onSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, &oldInt_);
+    sigaction(SIGTERM, &sa, &oldTerm_);
+  }
+  ~InterruptGuard() {
+    sigaction(SIGINT, &oldInt_, nullptr);
+    sigaction(SIGTERM, &oldTerm_, nullptr);
+  }
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+  int signal() const { return gSignal; }
+
+ private:
+  struct sigaction oldInt_ {
+  }, oldTerm_{};
+};
 
 std::string sceneName(const SceneFile& scene) {
   if (!scene.name.empty()) return scene.name;
   return std::filesystem::path(scene.path).stem().string();
+}
+
+// JSON text even when a string (a path from argv) is not valid UTF-8.
+std::string dumpJson(const nlohmann::json& j, int indent = -1) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void printParameters() {
@@ -68,47 +115,33 @@ void printParameters() {
 }  // namespace
 
 int runRunCommand(const std::vector<std::string>& argv) {
-  cli::Args a(argv);
-  SceneOptions o;
-  std::string outDir;
-  long long steps = 120, framesEvery = 1;
-  bool quiet = false;
-  while (!a.done()) {
-    const std::string arg = a.next();
-    if (arg == "--help" || arg == "-h") {
-      std::cout << kRunHelp;
-      return 0;
-    } else if (arg == "--list-parameters") {
-      printParameters();
-      return 0;
-    } else if (arg == "--steps") {
-      steps = a.integer(arg, 0, 10'000'000);
-    } else if (arg == "--out") {
-      outDir = a.value(arg);
-    } else if (arg == "--frames-every") {
-      framesEvery = a.integer(arg, 0, 10'000'000);
-    } else if (arg == "--quiet") {
-      quiet = true;
-    } else {
-      parseSceneOption(a, arg, o, "run");
-    }
+  const RunOptions o = parseRunOptions(argv);
+  if (o.help) {
+    std::cout << kRunHelp;
+    return 0;
   }
+  if (o.listParameters) {
+    printParameters();
+    return 0;
+  }
+  const InterruptGuard interrupt;
   World world;
-  const LoadedScene loaded = loadScene(o, world, "run");
+  const LoadedScene loaded = loadScene(o.scene, world, "run");
   const SceneFile& scene = loaded.scene;
   const Camera& camera = loaded.camera;
   const RenderSettings& render = loaded.render;
-  const long long seed = o.seed;
 
-  if (outDir.empty()) outDir = "out/" + sceneName(scene);
+  const std::string outDir = o.outDir.empty() ? "out/" + sceneName(scene) : o.outDir;
   std::error_code ec;
   std::filesystem::create_directories(outDir, ec);
-  if (ec) throw InputError(describe(outDir, "--out", "cannot create the output folder: " + ec.message()));
-  std::ofstream stats(outDir + "/stats.jsonl");
-  if (!stats) throw InputError(describe(outDir + "/stats.jsonl", "--out", "cannot write"));
+  if (ec || !std::filesystem::is_directory(outDir, ec)) {
+    throw OutputError(describe(outDir, "--out", "cannot create the output folder: " + ec.message()));
+  }
+  OutputFile stats(outDir + "/stats.jsonl");
+  const std::string summaryPath = outDir + "/summary.json";
 
   std::unique_ptr<OffscreenRenderer> renderer;
-  if (framesEvery > 0) {
+  if (o.framesEvery > 0) {
     try {
       renderer = OffscreenRenderer::create(render.width, render.height);
     } catch (const GlUnavailableError& e) {
@@ -117,11 +150,11 @@ int runRunCommand(const std::vector<std::string>& argv) {
     }
   }
 
-  const bool progress = !quiet && cli::isTerminal(2);
+  const bool progress = !o.quiet && cli::isTerminal(2);
   Profiler& prof = world.profiler();
   int frames = 0;
   auto emitFrame = [&] {
-    if (renderer && world.stats().step % framesEvery == 0) {
+    if (renderer && world.stats().step % o.framesEvery == 0) {
       Image img;
       {
         auto scope = prof.scope("render");
@@ -133,48 +166,86 @@ int runRunCommand(const std::vector<std::string>& argv) {
       writePng(outDir + name, img);
       ++frames;
     }
-    stats << world.statsJson().dump() << '\n';
+    stats.writeFlushed(dumpJson(world.statsJson()) + "\n");
   };
 
   const auto start = std::chrono::steady_clock::now();
-  emitFrame();
-  for (long long n = 1; n <= steps; ++n) {
-    world.step();
+  long long done = 0;  // steps completed and recorded
+  auto writeSummary = [&](const std::string& status, const std::string& error) {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    nlohmann::json summary;
+    summary["scene"] = scene.path;
+    summary["name"] = sceneName(scene);
+    summary["status"] = status;  // completed | interrupted | failed
+    summary["interrupted"] = status == "interrupted";
+    if (interrupt.signal()) summary["signal"] = interrupt.signal() == SIGINT ? "SIGINT" : "SIGTERM";
+    if (!error.empty()) summary["error"] = error;
+    summary["steps"] = done;
+    summary["requested_steps"] = o.steps;
+    summary["frames"] = frames;
+    summary["threads"] = parallel::threadCount();
+    summary["seed"] = o.scene.seed;
+    summary["wall_s"] = wall;
+    summary["steps_per_s"] = wall > 0 ? double(done) / wall : 0.0;
+    summary["stages"] = prof.summaryJson();
+    summary["final"] = world.statsJson();
+    summary["parameters"] = world.parameters().toJson();
+    if (renderer) summary["gl_version"] = renderer->glVersion();
+    writeWholeFile(summaryPath, dumpJson(summary, 2) + "\n");
+    return wall;
+  };
+
+  try {
     emitFrame();
-    if (progress) {
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double rate = double(n) / std::max(elapsed, 1e-9);
-      std::fprintf(stderr, "\rstep %lld/%lld  %.1f steps/s  ETA %.1f s  t=%.3f s   ", n, steps, rate,
-                   double(steps - n) / rate, world.stats().time);
-      std::fflush(stderr);
+    for (long long n = 1; n <= o.steps && !interrupt.signal(); ++n) {
+      try {
+        world.step();
+      } catch (const InputError& e) {
+        rethrowWithContext(e, world.parameters(), scene.path, "step " + std::to_string(n));
+      }
+      emitFrame();
+      done = n;
+      if (progress) {
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double rate = double(n) / std::max(elapsed, 1e-9);
+        std::fprintf(stderr, "\rstep %lld/%lld  %.1f steps/s  ETA %.1f s  t=%.3f s   ", n, o.steps, rate,
+                     double(o.steps - n) / rate, world.stats().time);
+        std::fflush(stderr);
+      }
     }
+  } catch (const std::exception& e) {
+    // Keep the record of what completed; the error itself is what the user must see, so a failure to
+    // write this summary is not reported over it.
+    if (progress) std::fprintf(stderr, "\n");
+    try {
+      writeSummary("failed", e.what());
+    } catch (const std::exception&) {
+    }
+    throw;
   }
   if (progress) std::fprintf(stderr, "\n");
   stats.close();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const bool interrupted = interrupt.signal() != 0;
+  const double wall = writeSummary(interrupted ? "interrupted" : "completed", "");
+  const std::string where = std::filesystem::absolute(outDir).lexically_normal().string();
 
-  nlohmann::json summary;
-  summary["scene"] = scene.path;
-  summary["name"] = sceneName(scene);
-  summary["steps"] = steps;
-  summary["frames"] = frames;
-  summary["threads"] = parallel::threadCount();
-  summary["seed"] = seed;
-  summary["wall_s"] = wall;
-  summary["steps_per_s"] = wall > 0 ? double(steps) / wall : 0.0;
-  summary["stages"] = prof.summaryJson();
-  summary["final"] = world.statsJson();
-  summary["parameters"] = world.parameters().toJson();
-  if (renderer) summary["gl_version"] = renderer->glVersion();
-  std::ofstream(outDir + "/summary.json") << summary.dump(2) << '\n';
-
-  if (!quiet) {
+  if (interrupted) {
+    const int sig = interrupt.signal();
+    std::fprintf(stderr,
+                 "eddy run: interrupted by %s after step %lld of %lld; wrote %d frames, stats.jsonl (steps 0 "
+                 "to %lld) and summary.json (status interrupted) to %s\n",
+                 sig == SIGINT ? "SIGINT" : "SIGTERM", done, o.steps, frames, done, where.c_str());
+    return 128 + sig;
+  }
+  if (!o.quiet) {
     std::printf("eddy run: %s, %lld steps in %.2f s (%.1f steps/s), %zu vortons, %d threads\n",
-                scene.path.c_str(), steps, wall, summary["steps_per_s"].get<double>(), world.vortons().size(),
-                parallel::threadCount());
+                scene.path.c_str(), o.steps, wall, wall > 0 ? double(o.steps) / wall : 0.0,
+                world.vortons().size(), parallel::threadCount());
     std::printf("%s", prof.summaryTable().c_str());
-    std::printf("wrote %d frames, stats.jsonl and summary.json to %s\n", frames,
-                std::filesystem::absolute(outDir).lexically_normal().c_str());
+    std::printf("wrote %d frames, stats.jsonl and summary.json to %s\n", frames, where.c_str());
+    std::fflush(stdout);
+    if (std::ferror(stdout)) throw OutputError("standard output: write failed");
   }
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/eddy/cli.h"
+#include "apps/eddy/options.h"
 #include "engine/error.h"
 #include "engine/npy.h"
 #include "engine/parallel.h"
@@ -56,63 +57,19 @@ std::string joined(const std::vector<std::string>& names) {
 }  // namespace
 
 int runSdfCommand(const std::vector<std::string>& argv) {
-  cli::Args a(argv);
-  std::string densityPath, outPath;
-  bool haveThreshold = false;
-  SurfaceSettings settings;
-  double spacing = 1.0;
-  int threads = 0;
-  long long repeat = 1;
-  while (!a.done()) {
-    const std::string arg = a.next();
-    if (arg == "--help" || arg == "-h") {
-      std::string help = kSdfHelp;
-      help.replace(help.find("STRATEGIES"), 10, joined(LiquidSurface::strategies()));
-      std::cout << help;
-      return 0;
-    } else if (arg == "--density") {
-      densityPath = a.value(arg);
-    } else if (arg == "--threshold") {
-      settings.threshold = float(a.number(arg, -double(std::numeric_limits<float>::max()),
-                                          double(std::numeric_limits<float>::max())));
-      haveThreshold = true;
-    } else if (arg == "--out") {
-      outPath = a.value(arg);
-    } else if (arg == "--spacing") {
-      spacing = a.number(arg, 0.0, 1e30);
-      if (!(spacing > 0.0)) throw InputError(describe("", arg, "must be in (0, 1e30]"));
-    } else if (arg == "--max-distance") {
-      const double d = a.number(arg, 0.0, std::numeric_limits<double>::infinity());
-      if (!(d > 0.0)) throw InputError(describe("", arg, "must be in (0, inf]"));
-      settings.maxDistance = std::isinf(d) ? std::numeric_limits<float>::infinity() : float(d);
-    } else if (arg == "--inside") {
-      const std::string v = a.value(arg);
-      if (v != "high" && v != "low") throw InputError(describe("", arg, "'" + v + "' must be high or low"));
-      settings.liquidIsDense = v == "high";
-    } else if (arg == "--strategy") {
-      settings.strategy = a.value(arg);
-      const auto names = LiquidSurface::strategies();
-      if (std::find(names.begin(), names.end(), settings.strategy) == names.end())
-        throw InputError(
-            describe("", arg, "unknown strategy '" + settings.strategy + "'; known: " + joined(names)));
-    } else if (arg == "--block-size") {
-      settings.blockSize = int(a.integer(arg, 2, 256));
-    } else if (arg == "--first-order") {
-      settings.closestPoint = false;
-    } else if (arg == "--threads") {
-      threads = int(a.integer(arg, 0, 1024));
-    } else if (arg == "--repeat") {
-      repeat = a.integer(arg, 1, 10000);
-    } else {
-      throw InputError(describe("", arg, "unknown option (see eddy sdf --help)"));
-    }
+  const SdfOptions o = parseSdfOptions(argv);
+  if (o.help) {
+    std::string help = kSdfHelp;
+    help.replace(help.find("STRATEGIES"), 10, joined(LiquidSurface::strategies()));
+    std::cout << help;
+    return 0;
   }
-  if (densityPath.empty()) throw InputError(describe("", "--density", "is required (a float32 .npy file)"));
-  if (!haveThreshold) throw InputError(describe("", "--threshold", "is required (a finite number)"));
-  if (outPath.empty()) throw InputError(describe("", "--out", "is required (the .npy file to write)"));
-
+  const std::string& densityPath = o.densityPath;
+  const SurfaceSettings& settings = o.settings;
+  const int threads = o.threads;
+  const long long repeat = o.repeat;
   parallel::setThreadCount(threads);
-  const UniformGrid<float> density = readNpyGrid(densityPath, float(spacing));
+  const UniformGrid<float> density = readNpyGrid(densityPath, float(o.spacing));
   if (density.empty()) throw InputError(describe(densityPath, "shape", "the array holds no values"));
 
   LiquidSurface surface;
@@ -130,7 +87,7 @@ int runSdfCommand(const std::vector<std::string>& argv) {
     identify.push_back(stats.identifyMs);
     fill.push_back(stats.fillMs);
   }
-  writeNpyGrid(outPath, sdf);
+  writeNpyGrid(o.outPath, sdf);
 
   nlohmann::json j;
   j["identify_ms"] = median(identify);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/eddy/cli.h"
+#include "apps/eddy/options.h"
 #include "engine/error.h"
 #include "engine/parallel.h"
 #include "engine/scene.h"
@@ -47,54 +48,28 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int runVelocityErrorCommand(const std::vector<std::string>& argv) {
-  cli::Args a(argv);
-  std::string scenePath, solverName = "treecode";
-  VelocityOptions options;
-  long long sample = 2000;
-  int threads = 0;
-  while (!a.done()) {
-    const std::string arg = a.next();
-    if (arg == "--help" || arg == "-h") {
-      std::string help = kHelp;
-      help.replace(help.find("SOLVERS"), 7, joined(velocitySolverNames()));
-      help.replace(help.find("CORES"), 5, joined(coreNames()));
-      std::cout << help;
-      return 0;
-    } else if (arg == "--solver") {
-      solverName = a.value(arg);
-      const auto names = velocitySolverNames();
-      if (std::find(names.begin(), names.end(), solverName) == names.end())
-        throw InputError(describe("", arg, "unknown solver '" + solverName + "'; known: " + joined(names)));
-    } else if (arg == "--theta") {
-      const double t = a.number(arg, 0.0, 0.9);
-      if (!(t > 0.0)) throw InputError(describe("", arg, "must be in (0, 0.9]"));
-      options.theta = float(t);
-    } else if (arg == "--core") {
-      try {
-        options.core = parseCore(a.value(arg));
-      } catch (const InputError& e) {
-        throw InputError(describe("", arg, e.what()));
-      }
-    } else if (arg == "--leaf-size") {
-      options.leafSize = int(a.integer(arg, 1, 4096));
-    } else if (arg == "--sample") {
-      sample = a.integer(arg, 1, 10000000);
-    } else if (arg == "--threads") {
-      threads = int(a.integer(arg, 0, 1024));
-    } else if (!arg.empty() && arg[0] == '-') {
-      throw InputError(describe("", arg, "unknown option (see eddy velocity-error --help)"));
-    } else if (scenePath.empty()) {
-      scenePath = arg;
-    } else {
-      throw InputError(describe("", arg, "only one scene file may be given"));
-    }
+  const VelocityErrorOptions o = parseVelocityErrorOptions(argv);
+  if (o.help) {
+    std::string help = kHelp;
+    help.replace(help.find("SOLVERS"), 7, joined(velocitySolverNames()));
+    help.replace(help.find("CORES"), 5, joined(coreNames()));
+    std::cout << help;
+    return 0;
   }
-  if (scenePath.empty())
-    throw InputError(describe("", "SCENE.json", "is required (see eddy velocity-error --help)"));
-  cli::applyThreads(threads);
+  const std::string& scenePath = o.scenePath;
+  const std::string& solverName = o.solver;
+  const VelocityOptions& options = o.velocity;
+  const long long sample = o.sample;
+  cli::applyThreads(o.threads);
 
   World w;
-  w.load(loadSceneFile(scenePath));
+  const SceneFile scene = loadSceneFile(scenePath);
+  try {
+    w.load(scene);
+  } catch (const InputError& e) {
+    if (e.parameters().empty()) throw;
+    rethrowWithContext(e, w.parameters(), scene.path, "load (step 0)");
+  }
   const Vortons& v = w.vortons();
   if (v.empty()) throw InputError(describe(scenePath, "emitters", "the scene makes no vortons to compare"));
   const std::size_t n = v.size();

@@ -1,4 +1,5 @@
-// eddy: the command-line front end (run, render, sdf). Exit codes: 0 success, 2 bad input, 1 internal error.
+// eddy: the command-line front end (run, render, sdf, velocity-error). Exit codes: 0 success, 2 bad input,
+// 1 a failed write, a simulation error or an internal error, 128 + signal for an interrupted eddy run.
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -28,7 +29,9 @@ commands:
   velocity-error SCENE.json
                      a velocity solver's error and time against direct summation on a scene's vortons
 
-Exit codes: 0 success, 2 bad input (the message names the file, field and allowed range), 1 internal error.
+Exit codes: 0 success, 2 bad input (the message names the file, field and allowed range, or the limit and
+how to raise it), 1 a failed write (naming the file), a simulation that went bad (naming the stage and step)
+or an internal error, 130/143 eddy run stopped by SIGINT/SIGTERM after finishing its step (see eddy run --help).
 )";
 
 }  // namespace
@@ -53,6 +56,9 @@ int main(int argc, char** argv) {
   } catch (const eddy::InputError& e) {
     std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
     return 2;
+  } catch (const eddy::OutputError& e) {
+    std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
+    return 1;
   } catch (const eddy::SimulationError& e) {
     std::fprintf(stderr, "eddy %s: error: %s\n", command.c_str(), e.what());
     return 1;

@@ -1,5 +1,7 @@
 #include "apps/eddy/scene_options.h"
 
+#include <limits>
+
 #include "apps/eddy/scene_render.h"
 #include "engine/error.h"
 #include "sim/world.h"
@@ -12,7 +14,7 @@ void parseSceneOption(cli::Args& a, const std::string& arg, SceneOptions& o, con
   } else if (arg == "--threads") {
     o.threads = int(a.integer(arg, 0, 1024));
   } else if (arg == "--seed") {
-    o.seed = a.integer(arg, 0, (1LL << 62));
+    o.seed = a.integer(arg, 0, std::numeric_limits<long long>::max());
   } else if (arg == "--width") {
     o.width = int(a.integer(arg, 1, 16384));
   } else if (arg == "--height") {
@@ -38,8 +40,22 @@ LoadedScene loadScene(const SceneOptions& o, World& world, const std::string& co
   l.render = readRenderSettings(l.scene.render, l.scene.path);
   if (o.width) l.render.width = o.width;
   if (o.height) l.render.height = o.height;
-  world.load(l.scene, std::uint64_t(o.seed), o.sets);
+  try {
+    world.load(l.scene, std::uint64_t(o.seed), o.sets);
+  } catch (const InputError& e) {
+    if (e.parameters().empty()) throw;  // already names its file and field
+    rethrowWithContext(e, world.parameters(), l.scene.path, "load (step 0)");
+  }
   return l;
+}
+
+void rethrowWithContext(const InputError& e, const ParameterSet& p, const std::string& file,
+                        const std::string& where) {
+  std::string inner = e.what();
+  if (!file.empty() && inner.rfind(file + ": ", 0) == 0) inner = inner.substr(file.size() + 2);
+  std::string message = where + ": " + inner;
+  if (!e.parameters().empty()) message += " [" + p.describeValues(e.parameters()) + "]";
+  throw InputError(describe(file, "", message), e.parameters());
 }
 
 }  // namespace eddy

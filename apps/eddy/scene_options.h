@@ -6,7 +6,9 @@
 #include <vector>
 
 #include "apps/eddy/cli.h"
+#include "engine/error.h"
 #include "engine/frame_view.h"
+#include "engine/parameters.h"
 #include "engine/scene.h"
 #include "render/render_settings.h"
 
@@ -35,5 +37,10 @@ struct LoadedScene {
 // Checks a scene path was given, applies the thread count, reads the scene, its camera and render settings
 // (with --width/--height applied) and loads the World. Throws InputError naming the file and field.
 LoadedScene loadScene(const SceneOptions& o, World& world, const std::string& command);
+
+// Rethrows `e` with the scene file and `where` ("step 12", "load") in front and, when it names the
+// parameters that led to it (a grid over grid.max_points), each one's value and where it came from.
+[[noreturn]] void rethrowWithContext(const InputError& e, const ParameterSet& p, const std::string& file,
+                                     const std::string& where);
 
 }  // namespace eddy

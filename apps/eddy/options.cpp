@@ -1,0 +1,169 @@
+#include "apps/eddy/options.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/error.h"
+
+namespace eddy {
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+}  // namespace
+
+RunOptions parseRunOptions(const std::vector<std::string>& argv) {
+  cli::Args a(argv);
+  RunOptions o;
+  while (!a.done()) {
+    const std::string arg = a.next();
+    if (arg == "--help" || arg == "-h") {
+      o.help = true;
+      return o;
+    } else if (arg == "--list-parameters") {
+      o.listParameters = true;
+      return o;
+    } else if (arg == "--steps") {
+      o.steps = a.integer(arg, 0, 10'000'000);
+    } else if (arg == "--out") {
+      o.outDir = a.value(arg);
+      if (o.outDir.empty()) throw InputError(describe("", arg, "must not be empty"));
+    } else if (arg == "--frames-every") {
+      o.framesEvery = a.integer(arg, 0, 10'000'000);
+    } else if (arg == "--quiet") {
+      o.quiet = true;
+    } else {
+      parseSceneOption(a, arg, o.scene, "run");
+    }
+  }
+  return o;
+}
+
+RenderOptions parseRenderOptions(const std::vector<std::string>& argv) {
+  cli::Args a(argv);
+  RenderOptions o;
+  while (!a.done()) {
+    const std::string arg = a.next();
+    if (arg == "--help" || arg == "-h") {
+      o.help = true;
+      return o;
+    } else if (arg == "--step") {
+      o.step = a.integer(arg, 0, 10'000'000);
+    } else if (arg == "--out") {
+      o.out = a.value(arg);
+    } else if (arg == "--view") {
+      o.view = a.value(arg);
+    } else {
+      parseSceneOption(a, arg, o.scene, "render");
+    }
+  }
+  if (o.out.empty() && !o.scene.scenePath.empty()) {
+    throw InputError(describe("", "--out", "is required: the PNG file to write"));
+  }
+  return o;
+}
+
+SdfOptions parseSdfOptions(const std::vector<std::string>& argv) {
+  cli::Args a(argv);
+  SdfOptions o;
+  bool haveThreshold = false;
+  while (!a.done()) {
+    const std::string arg = a.next();
+    if (arg == "--help" || arg == "-h") {
+      o.help = true;
+      return o;
+    } else if (arg == "--density") {
+      o.densityPath = a.value(arg);
+    } else if (arg == "--threshold") {
+      o.settings.threshold = float(a.number(arg, -double(std::numeric_limits<float>::max()),
+                                            double(std::numeric_limits<float>::max())));
+      haveThreshold = true;
+    } else if (arg == "--out") {
+      o.outPath = a.value(arg);
+    } else if (arg == "--spacing") {
+      o.spacing = a.number(arg, 0.0, 1e30);
+      if (!(o.spacing > 0.0)) throw InputError(describe("", arg, "must be in (0, 1e30]"));
+    } else if (arg == "--max-distance") {
+      const double d = a.number(arg, 0.0, std::numeric_limits<double>::infinity());
+      if (!(d > 0.0)) throw InputError(describe("", arg, "must be in (0, inf]"));
+      o.settings.maxDistance = std::isinf(d) || d > double(std::numeric_limits<float>::max())
+                                   ? std::numeric_limits<float>::infinity()
+                                   : float(d);
+    } else if (arg == "--inside") {
+      const std::string v = a.value(arg);
+      if (v != "high" && v != "low")
+        throw InputError(describe("", arg, "'" + excerpt(v) + "' must be high or low"));
+      o.settings.liquidIsDense = v == "high";
+    } else if (arg == "--strategy") {
+      o.settings.strategy = a.value(arg);
+      const auto names = LiquidSurface::strategies();
+      if (std::find(names.begin(), names.end(), o.settings.strategy) == names.end())
+        throw InputError(describe(
+            "", arg, "unknown strategy '" + excerpt(o.settings.strategy) + "'; known: " + joined(names)));
+    } else if (arg == "--block-size") {
+      o.settings.blockSize = int(a.integer(arg, 2, 256));
+    } else if (arg == "--first-order") {
+      o.settings.closestPoint = false;
+    } else if (arg == "--threads") {
+      o.threads = int(a.integer(arg, 0, 1024));
+    } else if (arg == "--repeat") {
+      o.repeat = a.integer(arg, 1, 10000);
+    } else {
+      throw InputError(describe("", arg, "unknown option (see eddy sdf --help)"));
+    }
+  }
+  if (o.densityPath.empty()) throw InputError(describe("", "--density", "is required (a float32 .npy file)"));
+  if (!haveThreshold) throw InputError(describe("", "--threshold", "is required (a finite number)"));
+  if (o.outPath.empty()) throw InputError(describe("", "--out", "is required (the .npy file to write)"));
+  return o;
+}
+
+VelocityErrorOptions parseVelocityErrorOptions(const std::vector<std::string>& argv) {
+  cli::Args a(argv);
+  VelocityErrorOptions o;
+  while (!a.done()) {
+    const std::string arg = a.next();
+    if (arg == "--help" || arg == "-h") {
+      o.help = true;
+      return o;
+    } else if (arg == "--solver") {
+      o.solver = a.value(arg);
+      const auto names = velocitySolverNames();
+      if (std::find(names.begin(), names.end(), o.solver) == names.end())
+        throw InputError(
+            describe("", arg, "unknown solver '" + excerpt(o.solver) + "'; known: " + joined(names)));
+    } else if (arg == "--theta") {
+      const double t = a.number(arg, 0.0, 0.9);
+      if (!(t > 0.0)) throw InputError(describe("", arg, "must be in (0, 0.9]"));
+      o.velocity.theta = float(t);
+    } else if (arg == "--core") {
+      const std::string core = a.value(arg);
+      const auto names = coreNames();
+      if (std::find(names.begin(), names.end(), core) == names.end())
+        throw InputError(describe("", arg, "unknown core '" + excerpt(core) + "'; known: " + joined(names)));
+      o.velocity.core = parseCore(core);
+    } else if (arg == "--leaf-size") {
+      o.velocity.leafSize = int(a.integer(arg, 1, 4096));
+    } else if (arg == "--sample") {
+      o.sample = a.integer(arg, 1, 10000000);
+    } else if (arg == "--threads") {
+      o.threads = int(a.integer(arg, 0, 1024));
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw InputError(describe("", arg, "unknown option (see eddy velocity-error --help)"));
+    } else if (o.scenePath.empty()) {
+      o.scenePath = arg;
+    } else {
+      throw InputError(describe("", arg, "only one scene file may be given"));
+    }
+  }
+  if (o.scenePath.empty())
+    throw InputError(describe("", "SCENE.json", "is required (see eddy velocity-error --help)"));
+  return o;
+}
+
+}  // namespace eddy
