@@ -242,21 +242,7 @@ void World::updateSurface(const Settings& s) {
     auto scope = profiler_.scope("splat");
     GridGeometry g;
     if (s.fixedGrid) {
-      g.spacing = s.fit.spacing;
-      g.origin = s.gridMin;
-      std::size_t count = 1;
-      int dims[3];
-      for (int a = 0; a < 3; ++a) {
-        dims[a] = int(std::floor((s.gridMax[a] - s.gridMin[a]) / s.fit.spacing)) + 1;
-        count *= std::size_t(dims[a]);
-      }
-      if (count > s.fit.maxPoints) {
-        throw InputError(
-            describe("", "grid.spacing",
-                     "the fixed grid would need " + std::to_string(count) +
-                         " points, more than grid.max_points = " + std::to_string(s.fit.maxPoints)));
-      }
-      g.shape = {dims[0], dims[1], dims[2]};
+      g = fixedGrid(s.gridMin, s.gridMax, s.fit);
     } else {
       g = fitGrid(vortons_, s.kernelScale, s.fit);
     }
@@ -320,7 +306,8 @@ void World::tracerVelocityGrid(const Settings& s) {
       throw InputError(
           describe("", "tracers.grid_spacing",
                    "the tracers spread over more than 4096 cells along an axis; increase the spacing "
-                   "or use tracers.velocity = direct"));
+                   "or use tracers.velocity = direct"),
+          {"tracers.grid_spacing", "grid.spacing"});
     }
     dims[a] = int(cells) + 1;
     count *= std::size_t(dims[a]);
@@ -328,7 +315,9 @@ void World::tracerVelocityGrid(const Settings& s) {
   if (count > s.fit.maxPoints) {
     throw InputError(describe("", "tracers.grid_spacing",
                               "the tracer velocity grid would need " + std::to_string(count) +
-                                  " points, more than grid.max_points; increase tracers.grid_spacing"));
+                                  " points, more than grid.max_points = " + std::to_string(s.fit.maxPoints) +
+                                  "; increase tracers.grid_spacing or raise grid.max_points"),
+                     {"tracers.grid_spacing", "grid.spacing", "grid.max_points"});
   }
   g.shape = {dims[0], dims[1], dims[2]};
   velocityGrid_.reshape(g);
