@@ -250,6 +250,13 @@ struct M2LScratch {
 // 128-bit halves, swap halves).
 typedef int i8 __attribute__((vector_size(4 * kLanes)));
 static_assert(kLanes == 8);
+// Two-source lane shuffle with constant indices: GCC's __builtin_shuffle takes a mask vector, clang's
+// __builtin_shufflevector the indices themselves (clang builds the fuzz targets).
+#if defined(__clang__)
+#define EDDY_SHUFFLE(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
+#else
+#define EDDY_SHUFFLE(a, b, ...) __builtin_shuffle(a, b, i8{__VA_ARGS__})
+#endif
 __attribute__((always_inline)) inline void transpose8(const float* const rows[8], int c, v8* out) {
   // Named values, not arrays: GCC keeps them in registers.
   v8 r0, r1, r2, r3, r4, r5, r6, r7;
@@ -261,25 +268,30 @@ __attribute__((always_inline)) inline void transpose8(const float* const rows[8]
   std::memcpy(&r5, rows[5] + c, sizeof(v8));
   std::memcpy(&r6, rows[6] + c, sizeof(v8));
   std::memcpy(&r7, rows[7] + c, sizeof(v8));
-  const i8 lo = {0, 8, 1, 9, 4, 12, 5, 13}, hi = {2, 10, 3, 11, 6, 14, 7, 15};
-  const v8 t0 = __builtin_shuffle(r0, r1, lo), t1 = __builtin_shuffle(r0, r1, hi);
-  const v8 t2 = __builtin_shuffle(r2, r3, lo), t3 = __builtin_shuffle(r2, r3, hi);
-  const v8 t4 = __builtin_shuffle(r4, r5, lo), t5 = __builtin_shuffle(r4, r5, hi);
-  const v8 t6 = __builtin_shuffle(r6, r7, lo), t7 = __builtin_shuffle(r6, r7, hi);
-  const i8 even = {0, 1, 8, 9, 4, 5, 12, 13}, odd = {2, 3, 10, 11, 6, 7, 14, 15};
-  const v8 u0 = __builtin_shuffle(t0, t2, even), u1 = __builtin_shuffle(t0, t2, odd);
-  const v8 u2 = __builtin_shuffle(t1, t3, even), u3 = __builtin_shuffle(t1, t3, odd);
-  const v8 u4 = __builtin_shuffle(t4, t6, even), u5 = __builtin_shuffle(t4, t6, odd);
-  const v8 u6 = __builtin_shuffle(t5, t7, even), u7 = __builtin_shuffle(t5, t7, odd);
-  const i8 first = {0, 1, 2, 3, 8, 9, 10, 11}, second = {4, 5, 6, 7, 12, 13, 14, 15};
-  out[0] = __builtin_shuffle(u0, u4, first);
-  out[1] = __builtin_shuffle(u1, u5, first);
-  out[2] = __builtin_shuffle(u2, u6, first);
-  out[3] = __builtin_shuffle(u3, u7, first);
-  out[4] = __builtin_shuffle(u0, u4, second);
-  out[5] = __builtin_shuffle(u1, u5, second);
-  out[6] = __builtin_shuffle(u2, u6, second);
-  out[7] = __builtin_shuffle(u3, u7, second);
+  const v8 t0 = EDDY_SHUFFLE(r0, r1, 0, 8, 1, 9, 4, 12, 5, 13),
+           t1 = EDDY_SHUFFLE(r0, r1, 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t2 = EDDY_SHUFFLE(r2, r3, 0, 8, 1, 9, 4, 12, 5, 13),
+           t3 = EDDY_SHUFFLE(r2, r3, 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t4 = EDDY_SHUFFLE(r4, r5, 0, 8, 1, 9, 4, 12, 5, 13),
+           t5 = EDDY_SHUFFLE(r4, r5, 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t6 = EDDY_SHUFFLE(r6, r7, 0, 8, 1, 9, 4, 12, 5, 13),
+           t7 = EDDY_SHUFFLE(r6, r7, 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 u0 = EDDY_SHUFFLE(t0, t2, 0, 1, 8, 9, 4, 5, 12, 13),
+           u1 = EDDY_SHUFFLE(t0, t2, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u2 = EDDY_SHUFFLE(t1, t3, 0, 1, 8, 9, 4, 5, 12, 13),
+           u3 = EDDY_SHUFFLE(t1, t3, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u4 = EDDY_SHUFFLE(t4, t6, 0, 1, 8, 9, 4, 5, 12, 13),
+           u5 = EDDY_SHUFFLE(t4, t6, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u6 = EDDY_SHUFFLE(t5, t7, 0, 1, 8, 9, 4, 5, 12, 13),
+           u7 = EDDY_SHUFFLE(t5, t7, 2, 3, 10, 11, 6, 7, 14, 15);
+  out[0] = EDDY_SHUFFLE(u0, u4, 0, 1, 2, 3, 8, 9, 10, 11);
+  out[1] = EDDY_SHUFFLE(u1, u5, 0, 1, 2, 3, 8, 9, 10, 11);
+  out[2] = EDDY_SHUFFLE(u2, u6, 0, 1, 2, 3, 8, 9, 10, 11);
+  out[3] = EDDY_SHUFFLE(u3, u7, 0, 1, 2, 3, 8, 9, 10, 11);
+  out[4] = EDDY_SHUFFLE(u0, u4, 4, 5, 6, 7, 12, 13, 14, 15);
+  out[5] = EDDY_SHUFFLE(u1, u5, 4, 5, 6, 7, 12, 13, 14, 15);
+  out[6] = EDDY_SHUFFLE(u2, u6, 4, 5, 6, 7, 12, 13, 14, 15);
+  out[7] = EDDY_SHUFFLE(u3, u7, 4, 5, 6, 7, 12, 13, 14, 15);
 }
 
 template <int p>
