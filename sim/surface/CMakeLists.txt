@@ -6,4 +6,5 @@ add_library(eddy_surface STATIC
   feature_transform.cpp
 )
 target_link_libraries(eddy_surface PUBLIC eddy_engine)
-target_compile_options(eddy_surface PRIVATE -fvect-cost-model=dynamic -fno-math-errno)
+# -fvect-cost-model is GCC's (clang builds the fuzz targets).
+target_compile_options(eddy_surface PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic> -fno-math-errno)
