@@ -15,6 +15,11 @@ option(EDDY_NATIVE_V3 "Compile for x86-64-v3 (AVX2/FMA); off keeps the binaries 
 option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark programs" ON)
 set(EDDY_SANITIZE "" CACHE STRING "Sanitizers to enable: address,undefined or thread")
+# Sources compiled without EDDY_SANITIZE: the treecode's unrolled SIMD translations take about 6 minutes to
+# build with ASan + UBSan (20 s without), more than the rest of the sanitizer build together. Set it empty
+# to instrument everything.
+set(EDDY_SANITIZE_SKIP "sim/velocity/treecode_solver.cpp" CACHE STRING "Sources built without EDDY_SANITIZE")
+option(EDDY_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; see scripts/fuzz)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(EDDY_NATIVE_V3)
@@ -23,6 +28,15 @@ endif()
 if(EDDY_SANITIZE)
   add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${EDDY_SANITIZE})
+endif()
+
+if(EDDY_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EDDY_BUILD_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  # -Wno-psabi: clang notes that the treecode's inline 8-float vector helpers would pass AVX vectors by a
+  # different ABI without -mavx; they are always inlined, so no call crosses that ABI.
+  add_compile_options(-fsanitize=fuzzer-no-link -Wno-psabi)
 endif()
 
 find_package(PkgConfig REQUIRED)
@@ -40,7 +54,20 @@ add_subdirectory(sim)
 add_subdirectory(render)
 add_subdirectory(apps)
 
+if(EDDY_SANITIZE)
+  foreach(source ${EDDY_SANITIZE_SKIP})
+    # Source properties are per directory: set it in the source's folder and its parent (where a stage
+    # folder's target, such as eddy_sim, is defined). Appended, after the options those folders set.
+    get_filename_component(folder "${PROJECT_SOURCE_DIR}/${source}" DIRECTORY)
+    get_filename_component(parent "${folder}" DIRECTORY)
+    set_property(SOURCE "${PROJECT_SOURCE_DIR}/${source}" DIRECTORY "${folder}" "${parent}" APPEND
+                 PROPERTY COMPILE_OPTIONS "-fno-sanitize=${EDDY_SANITIZE}")
+  endforeach()
+endif()
+
 if(EDDY_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(EDDY_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
