@@ -12,6 +12,7 @@ target_sources(eddy_sim PRIVATE
   emitters.cpp
   density_splat.cpp
   diagnostics.cpp
+  health.cpp
   world.cpp
   particle_ops.cpp
 )

@@ -33,6 +33,8 @@ struct World::Settings {
   float viscosity, densityDiffusivity;
   int remeshPeriod;
   float remeshSpacing, remeshThreshold;
+  bool project;
+  HealthSettings health;
 };
 
 World::World() {
@@ -44,8 +46,9 @@ void World::declareParameters(ParameterSet& p) {
   p.declareReal("time.dt", 0.01, 1e-5, 1.0, "s", "Largest time step; the CFL cap may take a smaller one.");
   p.declareChoice("time.integrator", "rk2", {"rk2", "rk3"},
                   "Explicit Runge-Kutta scheme: rk2 (midpoint, 2 velocity evaluations) or rk3 (Kutta, 3).");
-  p.declareReal("time.cfl", 0.5, 0.01, 5.0, "",
-                "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u|.");
+  p.declareReal("time.cfl", 0.5, 0.0, 5.0, "",
+                "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u| (the "
+                "Lagrangian stability bound); 0 turns the cap off (only to demonstrate an unstable run).");
   p.declareChoice(
       "velocity.solver", "direct", velocitySolverNames(),
       "How velocity is computed from vorticity (direct: O(N^2) Biot-Savart, Rosenhead-Moore core).");
@@ -73,6 +76,9 @@ void World::declareParameters(ParameterSet& p) {
                 "Cell size of the tracers' velocity grid; 0 = twice grid.spacing.");
   p.declareBool("vorticity.stretching", true,
                 "Vortex stretching and tilting (omega . grad) u at the physical rate.");
+  p.declareChoice("vorticity.stretching_scheme", "transpose", {"transpose", "classical", "mixed"},
+                  "Discrete stretching term: transpose (grad u)^T omega conserves total vorticity exactly; "
+                  "classical (omega . grad) u; mixed, their mean.");
   p.declareReal("vorticity.baroclinic", 1.0, 0.0, 100.0, "",
                 "Scale of baroclinic generation (grad rho x g) / rho0; 1 is physical, 0 turns buoyancy off.");
   p.declareVec3("fluid.gravity", glm::vec3(0.0f, -9.81f, 0.0f), -1000.0, 1000.0, "m/s^2",
@@ -83,13 +89,24 @@ void World::declareParameters(ParameterSet& p) {
                 "Kinematic viscosity: vorticity diffuses by particle strength exchange (0 = inviscid).");
   p.declareReal("fluid.density_diffusivity", 0.0, 0.0, 10.0, "m^2/s",
                 "Diffusivity of the vortons' density excess, by the same particle strength exchange.");
-  p.declareInt("remesh.period", 0, 0, 100000, "steps",
-               "Redistribute the vortons onto a lattice (M4' kernel) every this many steps; 0 = never.");
+  p.declareInt("remesh.period", 10, 0, 100000, "steps",
+               "Redistribute the vortons onto a lattice (M4' kernel) every this many steps; 0 = never (the "
+               "particles then drift apart and the run goes unstable within some hundred steps).");
   p.declareReal("remesh.spacing", 0.0, 0.0, 10.0, "m",
                 "Lattice spacing of remeshing; 0 = the largest core radius.");
   p.declareReal(
-      "remesh.threshold", 1e-4, 0.0, 1.0, "",
-      "Lattice vortons whose strength and density are below this fraction of the largest are dropped.");
+      "remesh.threshold", 1e-2, 0.0, 1.0, "",
+      "Lattice vortons whose strength and density are below this fraction of the largest are dropped "
+      "(the kept ones then get back the dropped total strength, impulse and mass).");
+  p.declareBool("remesh.project", true,
+                "After each remesh, project the lattice vorticity onto its divergence-free part (omega <- "
+                "omega - grad phi), so the particle field stays the curl of a velocity.");
+  p.declareBool(
+      "health.check", true,
+      "Stop the run (exit 1) when kinetic energy turns negative, exceeds its budget (initial energy "
+      "plus buoyancy work) by more than health.energy_growth, or dt falls below time.dt's minimum.");
+  p.declareReal("health.energy_growth", 0.1, 0.0, 1e3, "",
+                "Allowed relative excess of kinetic energy over its budget before the run is stopped.");
   p.declareReal("splat.kernel_scale", 2.0, 0.5, 8.0, "",
                 "Support radius of a vorton's density splat, in multiples of its core radius.");
   p.declareChoice("grid.mode", "fit", {"fit", "fixed"},
@@ -132,6 +149,7 @@ World::Settings World::readSettings() const {
   s.velocity.gridSpacing = float(p.real("velocity.grid_spacing"));
   s.gridFactor = p.real("velocity.grid_factor");
   s.vorticity.stretching = p.flag("vorticity.stretching");
+  s.vorticity.scheme = parseStretchingScheme(p.choice("vorticity.stretching_scheme"));
   s.vorticity.baroclinicScale = float(p.real("vorticity.baroclinic"));
   s.vorticity.gravity = p.vec3("fluid.gravity");
   s.vorticity.ambientDensity = float(p.real("fluid.ambient_density"));
@@ -154,6 +172,11 @@ World::Settings World::readSettings() const {
   s.remeshPeriod = int(p.integer("remesh.period"));
   s.remeshSpacing = float(p.real("remesh.spacing"));
   s.remeshThreshold = float(p.real("remesh.threshold"));
+  s.project = p.flag("remesh.project");
+  s.health.enabled = p.flag("health.check");
+  s.health.energyGrowth = p.real("health.energy_growth");
+  s.health.minDt = p.spec("time.dt").minimum;
+  s.health.energyInjected = opsInjectEnergy_;
   return s;
 }
 
@@ -165,6 +188,12 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   const float maxExcess = emitScene(scene.emitters, scene.path, v, seed);
   ops_.load(scene.operations, scene.path, seed);
   opsJson_ = scene.operations;
+  opsInjectEnergy_ = false;
+  for (const auto& op : scene.operations) {
+    const std::string type = op.value("type", "");
+    if (type == "jet" || (type == "emit" && op.value("target", "tracers") == "vortons"))
+      opsInjectEnergy_ = true;
+  }
   opsFile_ = scene.path;
   seed_ = seed;
   Tracers t;
@@ -202,6 +231,18 @@ void World::rebuildState() {
   updateSurface(s);
   computeVelocity(s, vortons_);
   updateDiagnostics(s);
+  initialEnergy_ = stats_.diagnostics.kineticEnergy;
+  stats_.buoyancyWork = 0.0;
+  buoyancyPower_ = buoyancyPower(s);
+}
+
+// Power of the buoyancy force on the fluid, sum rho'_i V_i g . u_i (W), scaled like the baroclinic term.
+double World::buoyancyPower(const Settings& s) const {
+  const glm::vec3 g = s.vorticity.gravity * s.vorticity.baroclinicScale;
+  double p = 0.0;
+  for (std::size_t i = 0; i < vortons_.size() && i < velocity_.size(); ++i)
+    p += double(vortons_.densityExcess[i]) * vortons_.volume[i] * glm::dot(g, velocity_[i]);
+  return p;
 }
 
 void World::checkFinite(std::span<const glm::vec3> values, const char* stage) const {
@@ -391,8 +432,23 @@ void World::remesh(const Settings& s) {
   RemeshSettings rs;
   rs.spacing = spacing;
   rs.dropThreshold = s.remeshThreshold;
-  remesher_.remesh(vortons_, rs, remeshed_);
-  std::swap(vortons_, remeshed_);
+  const StrengthMoments before = strengthMoments(vortons_);
+  {
+    auto scope = profiler_.scope("remesh");
+    remesher_.remesh(vortons_, rs, remeshed_);
+    std::swap(vortons_, remeshed_);
+  }
+  if (s.project) {
+    auto scope = profiler_.scope("project");
+    ProjectionSettings ps;
+    ps.spacing = spacing;
+    ps.origin = rs.origin;
+    ps.dropThreshold = s.remeshThreshold;
+    const ProjectionStats p = projector_.project(vortons_, ps);
+    stats_.divergenceBefore = p.divergenceBefore;
+    stats_.divergenceAfter = p.divergenceAfter;
+  }
+  restoreMoments(vortons_, before);
   checkFinite(vortons_.vorticity, "remesh");
 }
 
@@ -414,8 +470,8 @@ void World::step() {
       maxG = std::max(maxG, std::sqrt(glm::dot(g[0], g[0]) + glm::dot(g[1], g[1]) + glm::dot(g[2], g[2])));
       minR = std::min(minR, vortons_.radius[i]);
     }
-    if (maxU > 0.0f) dt = std::min(dt, s.cfl * double(minR) / double(maxU));
-    if (maxG > 0.0f) dt = std::min(dt, s.cfl / double(maxG));
+    if (s.cfl > 0.0 && maxU > 0.0f) dt = std::min(dt, s.cfl * double(minR) / double(maxU));
+    if (s.cfl > 0.0 && maxG > 0.0f) dt = std::min(dt, s.cfl / double(maxG));
   }
 
   const glm::vec3 windV = ops_.wind(ParticleTarget::Vortons);
@@ -528,13 +584,23 @@ void World::step() {
   stats_.step += 1;
   stats_.time += dt;
   stats_.dt = dt;
-  if (s.remeshPeriod > 0 && stats_.step % s.remeshPeriod == 0 && !vortons_.empty()) {
-    auto scope = profiler_.scope("remesh");
-    remesh(s);
-  }
+  if (s.remeshPeriod > 0 && stats_.step % s.remeshPeriod == 0 && !vortons_.empty()) remesh(s);
   updateSurface(s);
   computeVelocity(s, vortons_);
   updateDiagnostics(s);
+  {
+    auto scope = profiler_.scope("health");
+    const double power = buoyancyPower(s);
+    stats_.buoyancyWork += 0.5 * (buoyancyPower_ + power) * dt;
+    buoyancyPower_ = power;
+    HealthInput h;
+    h.step = stats_.step;
+    h.dt = dt;
+    h.kineticEnergy = stats_.diagnostics.kineticEnergy;
+    h.initialEnergy = initialEnergy_;
+    h.buoyancyWork = stats_.buoyancyWork;
+    checkHealth(h, s.health);
+  }
 }
 
 namespace {
@@ -557,6 +623,7 @@ nlohmann::json World::statsJson() const {
   j["angular_impulse"] = vec(d.angularImpulse);
   j["kinetic_energy"] = d.kineticEnergy;
   j["enstrophy"] = d.enstrophy;
+  j["buoyancy_work"] = stats_.buoyancyWork;
   j["max_vorticity"] = d.maxVorticity;
   j["centroid"] = vec(d.centroid);
   j["liquid_volume"] = stats_.liquidVolume;
@@ -565,6 +632,7 @@ nlohmann::json World::statsJson() const {
   j["grid_mass"] = stats_.gridMass;
   j["has_surface"] = stats_.surface.hasSurface;
   j["eikonal_iterations"] = stats_.surface.iterations;
+  j["divergence"] = {stats_.divergenceBefore, stats_.divergenceAfter};
   j["grid"] = {stats_.gridShape.nx, stats_.gridShape.ny, stats_.gridShape.nz};
   return j;
 }

@@ -32,7 +32,9 @@
 #include "engine/uniform_grid.h"
 #include "sim/density_splat.h"
 #include "sim/diagnostics.h"
+#include "sim/health.h"
 #include "sim/dynamics/remesh.h"
+#include "sim/dynamics/vorticity_projection.h"
 #include "sim/neighbors/cell_list.h"
 #include "sim/particle_ops.h"
 #include "sim/surface/liquid_surface.h"
@@ -52,6 +54,9 @@ struct StepStats {
   double gridMass = 0.0;      // kg, sum of the density grid times cell volume
   SurfaceStats surface;
   GridShape gridShape;
+  // ||div omega|| / (||omega|| / h) on the remesh lattice before and after the last projection.
+  double divergenceBefore = 0.0, divergenceAfter = 0.0;
+  double buoyancyWork = 0.0;  // J, work done by buoyancy on the fluid since step 0 (trapezoidal in time)
 };
 
 class World {
@@ -97,6 +102,7 @@ class World {
   void remesh(const Settings& s);
   void updateSurface(const Settings& s);
   void updateDiagnostics(const Settings& s);
+  double buoyancyPower(const Settings& s) const;
   void checkFinite(std::span<const glm::vec3> values, const char* stage) const;
 
   ParameterSet params_;
@@ -106,6 +112,8 @@ class World {
   ParticleOps ops_;
   nlohmann::json opsJson_;
   std::string opsFile_;
+  bool opsInjectEnergy_ = false;
+  double initialEnergy_ = 0.0, buoyancyPower_ = 0.0;
   std::uint64_t seed_ = 1;
   std::vector<glm::vec3> velocity_, velocityMid_;
   std::vector<glm::mat3> gradient_, gradientMid_;
@@ -115,6 +123,7 @@ class World {
   UniformGrid<glm::vec3> velocityGrid_;
   CellList cells_;
   Remesher remesher_;
+  VorticityProjector projector_;
   Vortons remeshed_;
   std::vector<glm::vec3> pseOmega_;
   std::vector<float> pseDensity_;

@@ -6,6 +6,10 @@
 #include <string>
 #include <tuple>
 
+#include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
+
 #include "engine/error.h"
 #include "engine/parallel.h"
 
@@ -16,7 +20,7 @@ namespace {
 struct Source {
   glm::dvec3 u;
   glm::vec3 omega;
-  float volume, rho, temp, fuel;
+  float volume, rho, temp, fuel, age;
 };
 
 struct Maxima {
@@ -84,8 +88,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
       0, n,
       [&](std::size_t s) {
         const std::size_t i = order[s];
-        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i],       in.volume[i],
-                  at(in.densityExcess, i),        at(in.temperature, i), at(in.fuel, i)};
+        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i], in.volume[i], at(in.densityExcess, i),
+                  at(in.temperature, i),          at(in.fuel, i),  at(in.age, i)};
       },
       4096);
   const Maxima mx = parallel::reduce(
@@ -162,12 +166,13 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
   rho_.resize(m);
   temp_.resize(m);
   fuel_.resize(m);
+  age_.resize(m);
   parallel::forEach(
       0, m,
       [&](std::size_t q) {
         const glm::ivec3 k = nodes_[q];
         glm::dvec3 w(0.0);
-        double r = 0.0, t = 0.0, f = 0.0;
+        double r = 0.0, t = 0.0, f = 0.0, a = 0.0, aw = 0.0;
         for (int z = k.z - 2; z <= k.z + 1; ++z)
           for (int y = k.y - 2; y <= k.y + 1; ++y)
             for (int x = k.x - 2; x <= k.x + 1; ++x)
@@ -179,11 +184,14 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
                 r += wt * p.rho;
                 t += wt * p.temp;
                 f += wt * p.fuel;
+                a += std::abs(wt) * p.age;
+                aw += std::abs(wt);
               });
         omega_[q] = glm::vec3(w * invCell);
         rho_[q] = float(r * invCell);
         temp_[q] = float(t * invCell);
         fuel_[q] = float(f * invCell);
+        age_[q] = aw > 0.0 ? float(a / aw) : 0.0f;
       },
       256);
 
@@ -223,9 +231,66 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
     out.add(glm::vec3(o + glm::dvec3(nodes_[q]) * double(h)), omega_[q], h, volume, rho_[q]);
     out.temperature.back() = temp_[q];
     out.fuel.back() = fuel_[q];
+    out.age.back() = age_[q];
   }
   stats.kept = kept;
   return stats;
+}
+
+StrengthMoments strengthMoments(const Vortons& v) {
+  return parallel::reduce(
+      0, v.size(), StrengthMoments{},
+      [&](std::size_t b, std::size_t e) {
+        StrengthMoments m;
+        for (std::size_t i = b; i < e; ++i) {
+          const glm::dvec3 a = glm::dvec3(v.vorticity[i]) * double(v.volume[i]);
+          m.strength += a;
+          m.impulse += 0.5 * glm::cross(glm::dvec3(v.position[i]), a);
+          m.mass += double(v.densityExcess[i]) * v.volume[i];
+        }
+        return m;
+      },
+      [](const StrengthMoments& a, const StrengthMoments& b) {
+        return StrengthMoments{a.strength + b.strength, a.impulse + b.impulse, a.mass + b.mass};
+      });
+}
+
+void restoreMoments(Vortons& v, const StrengthMoments& target) {
+  const std::size_t n = v.size();
+  const StrengthMoments now = strengthMoments(v);
+  double absMass = 0.0;
+  for (std::size_t i = 0; i < n; ++i) absMass += std::abs(double(v.densityExcess[i])) * v.volume[i];
+  if (absMass > 0.0) {
+    const double f = (target.mass - now.mass) / absMass;
+    for (std::size_t i = 0; i < n; ++i) v.densityExcess[i] += float(f * std::abs(v.densityExcess[i]));
+  }
+  double total = 0.0;
+  glm::dvec3 c(0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = double(glm::length(v.vorticity[i])) * v.volume[i];
+    total += w;
+    c += w * glm::dvec3(v.position[i]);
+  }
+  if (!(total > 0.0)) return;
+  c /= total;
+  glm::dmat3 J(0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = double(glm::length(v.vorticity[i])) * v.volume[i] / total;
+    const glm::dvec3 r = glm::dvec3(v.position[i]) - c;
+    J += w * (glm::dot(r, r) * glm::dmat3(1.0) - glm::outerProduct(r, r));
+  }
+  const glm::dvec3 a = target.strength - now.strength;
+  const glm::dvec3 rhs = 2.0 * (target.impulse - now.impulse) - glm::cross(c, a);
+  // J is singular only for particles on one line (then no b can change the impulse about that line).
+  const double det = glm::determinant(J);
+  const glm::dvec3 b = std::abs(det) > 1e-30 * std::pow(glm::dot(J[0], J[0]) + 1e-300, 1.5)
+                           ? glm::inverse(J) * rhs
+                           : glm::dvec3(0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = double(glm::length(v.vorticity[i])) * v.volume[i] / total;
+    const glm::dvec3 r = glm::dvec3(v.position[i]) - c;
+    v.vorticity[i] += glm::vec3(w * (a + glm::cross(b, r)) / double(v.volume[i]));
+  }
 }
 
 }  // namespace eddy

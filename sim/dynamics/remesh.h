@@ -6,8 +6,10 @@
 // (up to round-off and the strength of the lattice particles dropped by the threshold).
 // Each field is carried as its content: node k gets omega_k h^3 = sum_p W omega_p V_p, and likewise density
 // excess, temperature and fuel (content q V). Output vortons sit on the nodes x_k = origin + k h with
-// radius h and volume h^3, age 0. A node is kept when some field exceeds dropThreshold times that field's
-// largest |value| over the input (|omega| for vorticity); the rest are dropped.
+// radius h and volume h^3, and the age
+// averaged over the contributing particles with weights |W| V (so age-based removal keeps working). A node is
+// kept when some field exceeds dropThreshold times that field's largest |value| over the input (|omega| for
+// vorticity); the rest are dropped.
 //
 // Inputs: vortons (SI units as in vortons.h), spacing h (m), lattice origin (m). Output: a new Vortons, in
 // lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) plus O(box) for a compact particle cloud
@@ -18,6 +20,7 @@
 #include <cstddef>
 
 #include <glm/vec3.hpp>
+#include <glm/ext/vector_double3.hpp>
 
 #include "sim/neighbors/cell_list.h"
 #include "sim/vortons.h"
@@ -46,6 +49,24 @@ inline double m4prime(double u) {
   return 0.0;
 }
 
+// Total strength sum omega V, linear impulse 1/2 sum x x omega V and mass excess sum rho' V (double sums,
+// m^3/s, m^4/s and kg).
+struct StrengthMoments {
+  glm::dvec3 strength{0.0}, impulse{0.0};
+  double mass = 0.0;
+};
+StrengthMoments strengthMoments(const Vortons& v);
+
+// Restores `target`'s total strength and linear impulse in `v` after dropping small particles (the remesh
+// threshold, the projection's halo) changed them: the dropped particles are mostly the opposite-signed
+// fringe of the M4' kernel, so without this the drop biases the impulse (a ring speeds up by the part
+// dropped behind it each remesh). The correction is smooth and proportional to each particle's |omega| V:
+//   delta(omega_k V_k) = w_k (a + b x (x_k - c)),  w_k = |omega_k| V_k / sum |omega| V,  c = sum w_k x_k,
+// with a = the strength deficit and b = J^-1 (2 impulse deficit - c x a), J = sum w_k (|r_k|^2 I - r_k
+// r_k^T), r_k = x_k - c, which gives both moments back exactly (to round-off); likewise the mass excess
+// deficit is shared in proportion to |rho'_k| V_k. Each part is a no-op when v has no vorticity (no density).
+void restoreMoments(Vortons& v, const StrengthMoments& target);
+
 class Remesher {
  public:
   RemeshStats remesh(const Vortons& in, const RemeshSettings& settings, Vortons& out);
@@ -57,7 +78,7 @@ class Remesher {
   std::vector<glm::ivec3> nodes_;
   std::vector<unsigned char> mask_, tmp_;
   std::vector<glm::vec3> omega_;
-  std::vector<float> rho_, temp_, fuel_;
+  std::vector<float> rho_, temp_, fuel_, age_;
   std::vector<unsigned char> keep_;
 };
 

@@ -1,10 +1,17 @@
 #include "sim/dynamics/vorticity_rate.h"
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 
 #include "engine/parallel.h"
 
 namespace eddy {
+
+StretchingScheme parseStretchingScheme(const std::string& name) {
+  if (name == "classical") return StretchingScheme::Classical;
+  if (name == "mixed") return StretchingScheme::Mixed;
+  return StretchingScheme::Transpose;
+}
 
 void vorticityRate(std::span<const glm::vec3> positions, std::span<const glm::vec3> vorticity,
                    std::span<const glm::mat3> gradient, const UniformGrid<float>& density,
@@ -15,7 +22,20 @@ void vorticityRate(std::span<const glm::vec3> positions, std::span<const glm::ve
       0, positions.size(),
       [&](std::size_t i) {
         glm::vec3 rate(0.0f);
-        if (s.stretching) rate += gradient[i] * vorticity[i];
+        if (s.stretching) {
+          // gradient[i] * w = (w . grad) u; transpose(gradient[i]) * w = (grad u)^T w.
+          switch (s.scheme) {
+            case StretchingScheme::Classical:
+              rate += gradient[i] * vorticity[i];
+              break;
+            case StretchingScheme::Transpose:
+              rate += glm::transpose(gradient[i]) * vorticity[i];
+              break;
+            case StretchingScheme::Mixed:
+              rate += 0.5f * ((gradient[i] + glm::transpose(gradient[i])) * vorticity[i]);
+              break;
+          }
+        }
         if (baroclinic) rate += glm::cross(density.gradient(positions[i]), gScaled);
         out[i] = rate;
       },

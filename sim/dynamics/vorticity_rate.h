@@ -1,12 +1,15 @@
 // Right-hand side of the inviscid Boussinesq vorticity equation for each vorton:
-//   d omega / dt = (omega . grad) u                [stretching and tilting, full physical rate, classical
-//   form]
+//   d omega / dt = S(omega, grad u)                          [stretching and tilting, full physical rate]
 //                + baroclinicScale * (grad rho x g) / rho0   [baroclinic generation]
+// S is one of the three discrete forms of (omega . grad) u, equal for a solenoidal field (Winckelmans &
+// Leonard 1993): classical (omega . grad) u, transpose (grad u)^T omega (conserves sum omega V exactly for
+// particles, since each pair term is then a divergence), or mixed, their mean.
 // grad rho comes from the splatted density grid (density excess; the ambient density is uniform), sampled
 // at the vorton. With rho0 the ambient density. Cost O(N), parallel over vortons.
 #pragma once
 
 #include <span>
+#include <string>
 
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
@@ -15,8 +18,13 @@
 
 namespace eddy {
 
+enum class StretchingScheme { Classical, Transpose, Mixed };
+
+StretchingScheme parseStretchingScheme(const std::string& name);  // "classical", "transpose", "mixed"
+
 struct VorticitySettings {
   bool stretching = true;
+  StretchingScheme scheme = StretchingScheme::Transpose;
   float baroclinicScale = 1.0f;           // 1 = physical
   glm::vec3 gravity{0.0f, -9.81f, 0.0f};  // m/s^2
   float ambientDensity = 1000.0f;         // rho0, kg/m^3

@@ -79,8 +79,9 @@ TEST(ParticleOps, KillAgeRemovesOldParticles) {
 
 TEST(ParticleOps, JetShedsImpulseAtTheSlugModelRate) {
   World w;
+  // No remeshing: the test counts the shed rings by their vortons.
   w.load(parseScene(R"({"version": 1, "parameters": {"grid.spacing": 0.03, "time.dt": 0.01,
-                          "fluid.gravity": [0, 0, 0], "vorticity.baroclinic": 0},
+                          "fluid.gravity": [0, 0, 0], "vorticity.baroclinic": 0, "remesh.period": 0},
                         "operations": [{"type": "jet", "center": [0, 0, 0], "axis": [0, 1, 0], "radius": 0.1,
                                         "speed": 1.0, "core_radius": 0.025, "density_excess": 1}]})",
                     "jet.json"));

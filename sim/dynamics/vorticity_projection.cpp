@@ -1,0 +1,225 @@
+#include "sim/dynamics/vorticity_projection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "engine/error.h"
+#include "engine/parallel.h"
+#include "sim/dynamics/remesh.h"
+
+namespace eddy {
+namespace {
+
+// A dense box of lattice nodes, x fastest.
+struct Box {
+  glm::ivec3 lo{0}, n{0};
+  std::size_t size() const { return std::size_t(n.x) * n.y * n.z; }
+  std::size_t index(int x, int y, int z) const {
+    return std::size_t(x) + std::size_t(n.x) * (std::size_t(y) + std::size_t(n.y) * z);
+  }
+};
+
+// Lattice index of every vorton (which must sit on a node) and the box around them plus `margin`.
+Box latticeBox(const Vortons& v, float h, const glm::vec3& origin, int margin, std::vector<glm::ivec3>& k) {
+  k.resize(v.size());
+  glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const glm::dvec3 u = (glm::dvec3(v.position[i]) - glm::dvec3(origin)) / double(h);
+    const glm::dvec3 r = glm::round(u);
+    if (!(glm::length(u - r) < 1e-2) || !(glm::length(r) < 1e8)) {
+      throw InputError("vorticity projection: vorton " + std::to_string(i) + " is not on the lattice");
+    }
+    k[i] = glm::ivec3(r);
+    lo = glm::min(lo, k[i]);
+    hi = glm::max(hi, k[i]);
+  }
+  Box b;
+  b.lo = lo - margin;
+  b.n = hi - lo + 1 + 2 * margin;
+  return b;
+}
+
+// out = D w: central-difference divergence (w = 0 outside the box), times 2h.
+void divergence(const Box& b, const std::vector<glm::vec3>& w, std::vector<float>& out) {
+  out.resize(b.size());
+  parallel::forEach(0, std::size_t(b.n.z), [&](std::size_t zz) {
+    const int z = int(zz);
+    for (int y = 0; y < b.n.y; ++y)
+      for (int x = 0; x < b.n.x; ++x) {
+        float d = 0.0f;
+        if (x + 1 < b.n.x) d += w[b.index(x + 1, y, z)].x;
+        if (x > 0) d -= w[b.index(x - 1, y, z)].x;
+        if (y + 1 < b.n.y) d += w[b.index(x, y + 1, z)].y;
+        if (y > 0) d -= w[b.index(x, y - 1, z)].y;
+        if (z + 1 < b.n.z) d += w[b.index(x, y, z + 1)].z;
+        if (z > 0) d -= w[b.index(x, y, z - 1)].z;
+        out[b.index(x, y, z)] = d;
+      }
+  });
+}
+
+// out = D^T p (p = 0 outside the box), times 2h: out_a(k) = p(k - e_a) - p(k + e_a).
+void divergenceTranspose(const Box& b, const std::vector<float>& p, std::vector<glm::vec3>& out) {
+  out.resize(b.size());
+  parallel::forEach(0, std::size_t(b.n.z), [&](std::size_t zz) {
+    const int z = int(zz);
+    for (int y = 0; y < b.n.y; ++y)
+      for (int x = 0; x < b.n.x; ++x) {
+        glm::vec3 g(0.0f);
+        if (x > 0) g.x += p[b.index(x - 1, y, z)];
+        if (x + 1 < b.n.x) g.x -= p[b.index(x + 1, y, z)];
+        if (y > 0) g.y += p[b.index(x, y - 1, z)];
+        if (y + 1 < b.n.y) g.y -= p[b.index(x, y + 1, z)];
+        if (z > 0) g.z += p[b.index(x, y, z - 1)];
+        if (z + 1 < b.n.z) g.z -= p[b.index(x, y, z + 1)];
+        out[b.index(x, y, z)] = g;
+      }
+  });
+}
+
+double dot(const std::vector<float>& a, const std::vector<float>& b) {
+  return parallel::reduce(
+      0, a.size(), 0.0,
+      [&](std::size_t s, std::size_t e) {
+        double acc = 0.0;
+        for (std::size_t i = s; i < e; ++i) acc += double(a[i]) * b[i];
+        return acc;
+      },
+      [](double x, double y) { return x + y; }, 8192);
+}
+
+double norm2(const std::vector<glm::vec3>& w) {
+  double acc = 0.0;
+  for (const glm::vec3& x : w) acc += double(glm::dot(x, x));
+  return std::sqrt(acc);
+}
+
+}  // namespace
+
+ProjectionStats VorticityProjector::project(Vortons& v, const ProjectionSettings& s) {
+  ProjectionStats st;
+  if (v.empty()) return st;
+  const float h = s.spacing;
+  if (!(h > 0.0f) || !std::isfinite(h)) throw InputError("vorticity projection: spacing must be positive");
+  std::vector<glm::ivec3> k;
+  const Box box = latticeBox(v, h, s.origin, std::max(1, s.margin), k);
+  const std::size_t m = box.size();
+  if (m > (std::size_t(1) << 27)) {
+    throw InputError("vorticity projection: the vortons span " + std::to_string(m) +
+                     " lattice nodes (more than 2^27); raise remesh.spacing");
+  }
+  omega_.assign(m, glm::vec3(0.0f));
+  owner_.assign(m, -1);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const glm::ivec3 c = k[i] - box.lo;
+    const std::size_t q = box.index(c.x, c.y, c.z);
+    omega_[q] += v.vorticity[i];  // two vortons on one node add (their volumes are both h^3)
+    owner_[q] = int(i);
+  }
+
+  // Solve (D D^T) phi = -D omega with the factors 2h folded in: D and D^T above are 2h times the operators.
+  divergence(box, omega_, b_);
+  const double wNorm = norm2(omega_);
+  const double bNorm = std::sqrt(dot(b_, b_));
+  st.divergenceBefore = wNorm > 0.0 ? 0.5 * bNorm / wNorm : 0.0;
+  st.divergenceAfter = st.divergenceBefore;
+  const double stop = std::max(s.tolerance * bNorm, 2e-7 * wNorm);
+  if (!(bNorm > stop)) return st;
+  for (float& x : b_) x = -x;
+  phi_.assign(m, 0.0f);
+  r_ = b_;
+  p_ = r_;
+  double rr = dot(r_, r_);
+  int it = 0;
+  for (; it < s.maxIterations && std::sqrt(rr) > stop; ++it) {
+    divergenceTranspose(box, p_, dtp_);
+    divergence(box, dtp_, q_);
+    const double pq = dot(p_, q_);
+    if (!(pq > 0.0)) break;
+    const float alpha = float(rr / pq);
+    parallel::forEach(
+        0, m,
+        [&](std::size_t i) {
+          phi_[i] += alpha * p_[i];
+          r_[i] -= alpha * q_[i];
+        },
+        8192);
+    const double rrNew = dot(r_, r_);
+    const float beta = float(rrNew / rr);
+    rr = rrNew;
+    parallel::forEach(
+        0, m, [&](std::size_t i) { p_[i] = r_[i] + beta * p_[i]; }, 8192);
+  }
+  st.iterations = it;
+  divergenceTranspose(box, phi_, dtp_);
+  float maxOmega = 0.0f;
+  for (std::size_t q = 0; q < m; ++q) {
+    omega_[q] += dtp_[q];
+    maxOmega = std::max(maxOmega, glm::length(omega_[q]));
+  }
+  divergence(box, omega_, b_);
+  st.divergenceAfter = 0.5 * std::sqrt(dot(b_, b_)) / std::max(norm2(omega_), 1e-300);
+
+  // Write back: every vorton takes its node's corrected value (a node shared by several keeps their sum on
+  // the first, zero on the rest); halo nodes above the threshold become vortons.
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const glm::ivec3 c = k[i] - box.lo;
+    const std::size_t q = box.index(c.x, c.y, c.z);
+    if (owner_[q] == int(i)) {
+      v.vorticity[i] = omega_[q];
+    } else {
+      v.vorticity[i] = glm::vec3(0.0f);
+    }
+  }
+  const float keep = s.dropThreshold * maxOmega;
+  const float volume = h * h * h;
+  for (int z = 0; z < box.n.z; ++z)
+    for (int y = 0; y < box.n.y; ++y)
+      for (int x = 0; x < box.n.x; ++x) {
+        const std::size_t q = box.index(x, y, z);
+        if (owner_[q] >= 0 || !(glm::length(omega_[q]) > keep)) continue;
+        const glm::vec3 pos = s.origin + h * glm::vec3(box.lo + glm::ivec3(x, y, z));
+        v.add(pos, omega_[q], h, volume);
+        ++st.added;
+      }
+  return st;
+}
+
+double latticeDivergenceRatio(const Vortons& v, float spacing) {
+  if (v.empty() || !(spacing > 0.0f)) return 0.0;
+  Remesher remesher;
+  Vortons lattice;
+  RemeshSettings rs;
+  rs.spacing = spacing;
+  rs.dropThreshold = 0.0f;
+  remesher.remesh(v, rs, lattice);
+  std::vector<glm::ivec3> k;
+  const Box box = latticeBox(lattice, spacing, rs.origin, 1, k);
+  std::vector<glm::vec3> w(box.size(), glm::vec3(0.0f));
+  for (std::size_t i = 0; i < lattice.size(); ++i) {
+    const glm::ivec3 c = k[i] - box.lo;
+    w[box.index(c.x, c.y, c.z)] += lattice.vorticity[i];
+  }
+  // Cell-centred divergence of the trilinear interpolant, times h: per axis the mean of 4 edge differences.
+  double div2 = 0.0;
+  for (int z = 0; z + 1 < box.n.z; ++z)
+    for (int y = 0; y + 1 < box.n.y; ++y)
+      for (int x = 0; x + 1 < box.n.x; ++x) {
+        double d = 0.0;
+        for (int b = 0; b < 2; ++b)
+          for (int a = 0; a < 2; ++a) {
+            d += w[box.index(1, a, b) + box.index(x, y, z)].x - w[box.index(0, a, b) + box.index(x, y, z)].x;
+            d += w[box.index(a, 1, b) + box.index(x, y, z)].y - w[box.index(a, 0, b) + box.index(x, y, z)].y;
+            d += w[box.index(a, b, 1) + box.index(x, y, z)].z - w[box.index(a, b, 0) + box.index(x, y, z)].z;
+          }
+        d *= 0.25;
+        div2 += d * d;
+      }
+  const double wNorm = norm2(w);
+  return wNorm > 0.0 ? std::sqrt(div2) / wNorm : 0.0;
+}
+
+}  // namespace eddy

@@ -1,0 +1,67 @@
+// Solenoidal projection of lattice vorticity: omega <- omega - grad phi with div(omega - grad phi) = 0.
+//
+// Why: the particle vorticity is a discretization of omega = curl u, which is divergence-free; stretching,
+// remeshing and the threshold drop make the particles' field drift from that (the growth of div omega), and a
+// field with div omega != 0 has no velocity whose curl it is: its impulse and the energy diagnostic
+// E = rho0 sum u . (x x omega) V stop being invariants and the stretching term feeds the unphysical part
+// (Winckelmans & Leonard 1993; Cottet & Koumoutsakos 2000, sec. 6.4). Right after remeshing the vortons sit
+// on a uniform lattice, where the projection is a discrete Helmholtz decomposition (the vortex-in-cell
+// reprojection of Cottet & Poncet 2003), exact to the solver tolerance and free of the smoothing that
+// replacing omega by the curl of the regularized velocity would add.
+//
+// Discretization: D is the central-difference divergence over a box of lattice nodes (the vortons' nodes
+// plus a margin), with omega = 0 outside the box; the correction is omega' = omega + D^T phi, where
+// D D^T phi = -D omega (D D^T is the wide 7-point Laplacian with phi = 0 outside the box: symmetric positive
+// semi-definite, and -D omega lies in its range), solved by conjugate gradients. Then D omega' = 0 to the
+// tolerance. The correction is non-zero in a halo around the support; halo nodes whose |omega'| exceeds
+// dropThreshold times the largest |omega| become new vortons (zero scalars), smaller ones are dropped.
+//
+// Inputs: vortons on the lattice origin + k h (as Remesher writes them; others are rejected with an
+// InputError), spacing h (m). Cost O(B * iterations) for B box nodes (iterations grow like the box's edge in
+// nodes), parallel over z planes, deterministic for any thread count. Buffers are reused between calls.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "sim/vortons.h"
+
+namespace eddy {
+
+struct ProjectionSettings {
+  float spacing = 0.0f;         // h, m: the lattice the vortons sit on
+  glm::vec3 origin{0.0f};       // a lattice node, m
+  int margin = 3;               // box nodes added around the vortons' bounding box, per side
+  double tolerance = 1e-2;      // stop when |D omega'| <= tolerance |D omega| (2-norms), or 1e-7 |omega| / h
+  int maxIterations = 400;      // cap on conjugate-gradient iterations
+  float dropThreshold = 1e-4f;  // halo nodes kept when |omega'| > dropThreshold * max |omega|
+};
+
+struct ProjectionStats {
+  double divergenceBefore = 0.0;  // ||D omega||_2 / (||omega||_2 / h) over the box, dimensionless
+  double divergenceAfter = 0.0;   // the same after the projection
+  int iterations = 0;
+  std::size_t added = 0;  // halo vortons created
+};
+
+class VorticityProjector {
+ public:
+  ProjectionStats project(Vortons& v, const ProjectionSettings& settings);
+
+ private:
+  std::vector<glm::vec3> omega_;
+  std::vector<float> b_, phi_, r_, p_, q_;
+  std::vector<glm::vec3> dtp_;
+  std::vector<int> owner_;  // box node -> vorton index, -1 when empty
+};
+
+// ||div omega||_2 / (||omega||_2 / h) of a vorton set, measured on the M4' lattice of spacing h: the vortons'
+// strengths are remeshed onto it, and div omega is taken at the cell centres from the trilinear interpolant
+// (the mean of the four edge differences per axis), a compact stencil unlike the projection's central one, so
+// it also sees the odd-even modes that central differences miss. 0 for a solenoidal field, O(1) for an
+// arbitrary one.
+double latticeDivergenceRatio(const Vortons& v, float spacing);
+
+}  // namespace eddy

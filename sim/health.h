@@ -1,0 +1,36 @@
+// Health checks after every step: a run that is going bad stops with UnstableError (exit code 1) naming the
+// step, the stage ("health") and the quantity, instead of running on with garbage or stalling.
+//
+// Checks, each against a declared parameter (health.*):
+//  - kinetic energy below zero: E = rho0 sum u . (x x omega) V is positive for any solenoidal field, so a
+//    negative value means the particle field no longer is one (the start of a blow-up);
+//  - the energy budget: E(t) <= (1 + energy_growth) * (E(0) + W(t)), with W the work done on the fluid by
+//    buoyancy (the only source of energy in an unforced Boussinesq run; viscosity and remeshing only remove
+//    energy). Skipped while particle operations inject vortons (jets, emitters), which bring energy in;
+//  - the time step: dt below the smallest time.dt a scene may set means the CFL cap is chasing a velocity
+//    gradient that grows without bound (the Lagrangian bound dt max|grad u| <= C collapsing dt).
+#pragma once
+
+#include <cstdint>
+
+namespace eddy {
+
+struct HealthSettings {
+  bool enabled = true;
+  double energyGrowth = 0.1;    // allowed relative excess over the energy budget
+  double minDt = 1e-5;          // s
+  bool energyInjected = false;  // operations add vortons: no closed budget
+};
+
+struct HealthInput {
+  std::int64_t step = 0;
+  double dt = 0.0;
+  double kineticEnergy = 0.0;  // J
+  double initialEnergy = 0.0;  // J, at step 0
+  double buoyancyWork = 0.0;   // J, work done by buoyancy since step 0
+};
+
+// Throws UnstableError when a check fails.
+void checkHealth(const HealthInput& in, const HealthSettings& s);
+
+}  // namespace eddy
