@@ -1,5 +1,7 @@
 #include "sim/particle_ops.h"
 
+#include <glm/vector_relational.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -55,7 +57,7 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
     FieldReader r(operations[n], file, prefix);
     Op op;
     op.rng.seed(seed * 1000003u + n);
-    const std::string type = r.text("type", {"emit", "kill_age", "wind", "jet"});
+    const std::string type = r.text("type", {"emit", "kill_age", "kill_outside", "wind", "jet"});
     if (type == "emit") {
       op.kind = Kind::Emit;
       op.target = readTarget(r);
@@ -95,6 +97,13 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
       op.kind = Kind::KillAge;
       op.target = readTarget(r);
       op.maxAge = float(r.number("max_age", 0.0, 1e9, std::nullopt, "s"));
+    } else if (type == "kill_outside") {
+      op.kind = Kind::KillOutside;
+      op.target = readTarget(r);
+      op.boxMin = r.vec3("min", -1e4, 1e4, std::nullopt, "m");
+      op.boxMax = r.vec3("max", -1e4, 1e4, std::nullopt, "m");
+      if (!glm::all(glm::lessThan(op.boxMin, op.boxMax)))
+        throw InputError(describe(file, prefix + ".max", "must exceed min in every component"));
     } else if (type == "wind") {
       op.kind = Kind::Wind;
       op.target = readTarget(r);
@@ -239,21 +248,31 @@ void ParticleOps::apply(double dt, Vortons& v, Tracers& t) {
         }
         break;
       }
-      case Kind::KillAge: {
-        if (op.target == ParticleTarget::Vortons) {
-          std::vector<char> dead(v.size());
-          for (std::size_t i = 0; i < v.size(); ++i) dead[i] = v.age[i] > op.maxAge;
-          removeFlagged(v, dead);
-        } else {
-          std::vector<char> dead(t.size());
-          for (std::size_t i = 0; i < t.size(); ++i) dead[i] = t.age[i] > op.maxAge;
-          removeFlagged(t, dead);
-        }
+      case Kind::KillAge:
+        kill(op, v, t, [&](const glm::vec3&, float age) { return age > op.maxAge; });
         break;
-      }
+      case Kind::KillOutside:
+        kill(op, v, t, [&](const glm::vec3& x, float) {
+          return glm::any(glm::lessThan(x, op.boxMin)) || glm::any(glm::greaterThan(x, op.boxMax));
+        });
+        break;
       case Kind::Wind:
         break;
     }
+  }
+}
+
+template <typename Dead>
+void ParticleOps::kill(const Op& op, Vortons& v, Tracers& t, Dead&& dead) {
+  std::vector<char> flag;
+  if (op.target == ParticleTarget::Vortons) {
+    flag.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) flag[i] = dead(v.position[i], v.age[i]);
+    removeFlagged(v, flag);
+  } else {
+    flag.resize(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) flag[i] = dead(t.position[i], t.age[i]);
+    removeFlagged(t, flag);
   }
 }
 

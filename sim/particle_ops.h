@@ -5,6 +5,8 @@
 //    lengths), "axis": [..] (disc normal), "template": {"vorticity": [..], "density_excess": ..,
 //    "core_radius": .., "temperature": .., "fuel": ..}, "spread": {same keys: uniform +- spread per field}}
 //   {"type": "kill_age", "target": ..., "max_age": s}         removes particles older than max_age
+//   {"type": "kill_outside", "target": ..., "min": [..], "max": [..]}  removes particles outside the box
+//                                                             (a scene's domain: what leaves it is gone)
 //   {"type": "wind", "target": ..., "velocity": [..]}         adds a uniform velocity to the target's
 //   advection
 //   {"type": "jet", "center": [..], "axis": [..], "radius": R, "speed": U, "core_radius": delta,
@@ -46,7 +48,7 @@ class ParticleOps {
   void apply(double dt, Vortons& v, Tracers& t);
 
  private:
-  enum class Kind { Emit, KillAge, Wind, Jet };
+  enum class Kind { Emit, KillAge, KillOutside, Wind, Jet };
   enum class Shape { Sphere, Box, Disc };
   struct Op {
     Kind kind = Kind::Emit;
@@ -56,6 +58,7 @@ class ParticleOps {
     Shape shape = Shape::Sphere;
     glm::vec3 center{0.0f}, size{0.0f}, axis{0, 1, 0}, velocity{0.0f};
     float radius = 0.0f, maxAge = 0.0f;
+    glm::vec3 boxMin{0.0f}, boxMax{0.0f};  // kill_outside
     // emit template and spread
     glm::vec3 vorticity{0.0f}, vorticitySpread{0.0f};
     float density = 0.0f, densitySpread = 0.0f, core = 0.05f, coreSpread = 0.0f;
@@ -69,6 +72,9 @@ class ParticleOps {
   // Throws when `n` more particles of op's target would pass the budget; `field` names the cause.
   void checkBudget(std::size_t index, const char* field, double n, const Vortons& v, const Tracers& t) const;
   void emitJetRing(Op& op, Vortons& v);
+  // Removes the target's particles for which dead(position, age) holds.
+  template <typename Dead>
+  void kill(const Op& op, Vortons& v, Tracers& t, Dead&& dead);
   glm::vec3 samplePosition(Op& op);
 
   std::vector<Op> ops_;

@@ -172,3 +172,37 @@ TEST(Remesh, FarApartCloudsAndEmptyInput) {
 
 }  // namespace
 }  // namespace eddy
+
+namespace eddy {
+namespace {
+
+TEST(Remesh, RestoreMomentsGivesBackDroppedStrengthImpulseAndMass) {
+  const Vortons in = randomBall(3000, 4);
+  Remesher r;
+  Vortons out;
+  r.remesh(in, {.spacing = 0.06f, .origin = glm::vec3(0.0f), .dropThreshold = 0.05f}, out);
+  const StrengthMoments a = strengthMoments(in), dropped = strengthMoments(out);
+  ASSERT_GT(glm::length(dropped.impulse - a.impulse), 1e-4 * glm::length(a.impulse));  // the drop changed it
+  restoreMoments(out, a);
+  const StrengthMoments b = strengthMoments(out);
+  std::printf("restore: impulse error %.3g -> %.3g, mass error %.3g -> %.3g (relative)\n",
+              glm::length(dropped.impulse - a.impulse) / glm::length(a.impulse),
+              glm::length(b.impulse - a.impulse) / glm::length(a.impulse),
+              std::abs(dropped.mass - a.mass) / a.mass, std::abs(b.mass - a.mass) / a.mass);
+  EXPECT_LT(glm::length(b.strength - a.strength), 1e-5 * glm::length(a.strength));
+  EXPECT_LT(glm::length(b.impulse - a.impulse), 1e-5 * glm::length(a.impulse));
+  EXPECT_NEAR(b.mass, a.mass, 1e-5 * std::abs(a.mass));
+}
+
+TEST(Remesh, CarriesTheAgeOfTheParticles) {
+  Vortons in = randomBall(2000, 5);
+  for (float& a : in.age) a = 2.5f;
+  Remesher r;
+  Vortons out;
+  r.remesh(in, {.spacing = 0.07f, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f}, out);
+  ASSERT_FALSE(out.empty());
+  for (float a : out.age) ASSERT_NEAR(a, 2.5f, 1e-4f);
+}
+
+}  // namespace
+}  // namespace eddy

@@ -77,6 +77,22 @@ TEST(ParticleOps, KillAgeRemovesOldParticles) {
   for (float a : w.tracers().age) EXPECT_LE(a, 0.045f);
 }
 
+TEST(ParticleOps, KillOutsideRemovesWhatLeavesTheBox) {
+  World w;
+  w.load(tracerScene(R"([{"type": "emit", "target": "tracers", "count": 200, "shape": "box",
+                          "center": [0, 0, 0], "size": [1, 1, 1]},
+                         {"type": "wind", "target": "tracers", "velocity": [1.0, 0.0, 0.0]},
+                         {"type": "kill_outside", "target": "tracers", "min": [-1, -1, -1], "max": [0.5, 1, 1]}])"));
+  ASSERT_EQ(w.tracers().size(), 200u);
+  for (int n = 0; n < 101; ++n) {
+    w.step();
+    for (const glm::vec3& x : w.tracers().position) ASSERT_LE(x.x, 0.5f);
+    if (n == 49) EXPECT_NEAR(double(w.tracers().size()), 100.0, 20.0);  // those that started at x < 0
+  }
+  // After 1.01 s at 1 m/s every tracer (x in [-0.5, 0.5] at the start) has crossed x = 0.5.
+  EXPECT_EQ(w.tracers().size(), 0u);
+}
+
 TEST(ParticleOps, JetShedsImpulseAtTheSlugModelRate) {
   World w;
   // No remeshing: the test counts the shed rings by their vortons.
