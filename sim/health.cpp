@@ -37,6 +37,11 @@ void checkHealth(const HealthInput& in, const HealthSettings& s) {
                  " J (initial " + fmt(in.initialEnergy) + " J + buoyancy work " + fmt(in.buoyancyWork) +
                  " J) by more than health.energy_growth = " + fmt(s.energyGrowth));
   }
+  if (in.strainStep > s.maxStrainStep) {
+    fail(in, "dt max|grad u| = " + fmt(in.strainStep) +
+                 " exceeds health.max_strain_step = " + fmt(s.maxStrainStep) + " (dt = " + fmt(in.dt) +
+                 " s is past the Lagrangian stability bound)");
+  }
   if (in.step > 0 && in.dt < s.minDt) {
     fail(in, "dt = " + fmt(in.dt) + " s fell below time.dt's minimum " + fmt(s.minDt) +
                  " s (the CFL cap follows a velocity gradient that keeps growing)");

@@ -8,7 +8,9 @@
 //    buoyancy (the only source of energy in an unforced Boussinesq run; viscosity and remeshing only remove
 //    energy). Skipped while particle operations inject vortons (jets, emitters), which bring energy in;
 //  - the time step: dt below the smallest time.dt a scene may set means the CFL cap is chasing a velocity
-//    gradient that grows without bound (the Lagrangian bound dt max|grad u| <= C collapsing dt).
+//    gradient that grows without bound (the Lagrangian bound dt max|grad u| <= C collapsing dt);
+//  - the Lagrangian bound itself: a step with dt max|grad u| above health.max_strain_step turns particles
+//    by more than the explicit integrator can follow (only reachable with the CFL cap off or set past it).
 #pragma once
 
 #include <cstdint>
@@ -19,12 +21,14 @@ struct HealthSettings {
   bool enabled = true;
   double energyGrowth = 0.1;    // allowed relative excess over the energy budget
   double minDt = 1e-5;          // s
+  double maxStrainStep = 5.0;   // largest dt max|grad u| allowed
   bool energyInjected = false;  // operations add vortons: no closed budget
 };
 
 struct HealthInput {
   std::int64_t step = 0;
   double dt = 0.0;
+  double strainStep = 0.0;     // dt max|grad u| of the step, with grad u at its start
   double kineticEnergy = 0.0;  // J
   double initialEnergy = 0.0;  // J, at step 0
   double buoyancyWork = 0.0;   // J, work done by buoyancy since step 0

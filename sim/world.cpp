@@ -107,6 +107,9 @@ void World::declareParameters(ParameterSet& p) {
       "plus buoyancy work) by more than health.energy_growth, or dt falls below time.dt's minimum.");
   p.declareReal("health.energy_growth", 0.1, 0.0, 1e3, "",
                 "Allowed relative excess of kinetic energy over its budget before the run is stopped.");
+  p.declareReal("health.max_strain_step", 5.0, 0.1, 1e3, "",
+                "Largest dt * max|grad u| a step may take before the run is stopped (the CFL cap keeps it at "
+                "time.cfl).");
   p.declareReal("splat.kernel_scale", 2.0, 0.5, 8.0, "",
                 "Support radius of a vorton's density splat, in multiples of its core radius.");
   p.declareChoice("grid.mode", "fit", {"fit", "fixed"},
@@ -176,6 +179,7 @@ World::Settings World::readSettings() const {
   s.health.enabled = p.flag("health.check");
   s.health.energyGrowth = p.real("health.energy_growth");
   s.health.minDt = p.spec("time.dt").minimum;
+  s.health.maxStrainStep = p.real("health.max_strain_step");
   s.health.energyInjected = opsInjectEnergy_;
   return s;
 }
@@ -461,7 +465,7 @@ void World::step() {
   const Tableau& tab = s.stages == 3 ? kKutta3 : kMidpoint;
 
   // CFL cap from the velocity and its gradient at the start of the step.
-  double dt = s.dt;
+  double dt = s.dt, strainStep = 0.0;
   {
     float maxU = 0.0f, maxG = 0.0f, minR = std::numeric_limits<float>::infinity();
     for (std::size_t i = 0; i < n; ++i) {
@@ -472,6 +476,7 @@ void World::step() {
     }
     if (s.cfl > 0.0 && maxU > 0.0f) dt = std::min(dt, s.cfl * double(minR) / double(maxU));
     if (s.cfl > 0.0 && maxG > 0.0f) dt = std::min(dt, s.cfl / double(maxG));
+    strainStep = dt * double(maxG);
   }
 
   const glm::vec3 windV = ops_.wind(ParticleTarget::Vortons);
@@ -596,6 +601,7 @@ void World::step() {
     HealthInput h;
     h.step = stats_.step;
     h.dt = dt;
+    h.strainStep = strainStep;
     h.kineticEnergy = stats_.diagnostics.kineticEnergy;
     h.initialEnergy = initialEnergy_;
     h.buoyancyWork = stats_.buoyancyWork;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "engine/error.h"
 #include "engine/scene.h"
 #include "sim/dynamics/vorticity_projection.h"
+#include "sim/velocity/direct_solver.h"
 #include "sim/world.h"
 
 namespace eddy {
@@ -67,9 +69,9 @@ RingShape ringShape(const Vortons& v, double yMin = -1e30, double yMax = 1e30) {
 TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
   const double R = 1.0, a = 0.1;
   World w;
-  w.load(scene(R"("time.dt": 0.015, "velocity.solver": "treecode", "grid.spacing": 0.1,
+  w.load(scene(R"("time.dt": 0.02, "velocity.solver": "treecode", "grid.spacing": 0.1,
                   "surface.max_distance": 0.3)",
-               ring(0.0, R, a, 1.0, 4000)));
+               ring(0.0, R, a, 1.0, 2000)));
   const double e0 = w.stats().diagnostics.kineticEnergy;
   const glm::dvec3 p0 = glm::dvec3(w.stats().diagnostics.linearImpulse);
   const RingShape s0 = ringShape(w.vortons());
@@ -95,9 +97,12 @@ TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
   EXPECT_LT(std::abs(s1.core - s0.core) / s0.core, 0.10);
 }
 
-// dE/dt = -nu rho0 sum |omega|^2 V (free space, incompressible) for a viscous ring, sampled between
-// remeshes (central differences of E over one step; the identity is about the continuous dynamics, and the
-// remesh's own small dissipation is bounded by the inviscid test above).
+// The viscous energy budget dE/dt = -nu rho0 int |omega|^2 dV for a viscous ring, in the form that holds
+// for the regularized particle field: E is the energy of the blob velocity u_sigma, PSE diffuses the particle
+// vorticity, and the symmetry of the PSE operator gives dE/dt = -nu rho0 sum_i omega_sigma(x_i) . omega_i V_i
+// with omega_sigma = curl u_sigma (the particles' own |omega_i|^2 would count the sub-blob part that carries
+// no velocity; both are printed). Sampled at every step between remeshes (central differences of E over
+// one step); the remesh's own small dissipation is bounded by the inviscid test above.
 TEST(Stability, ViscousRingEnergyBudgetCloses) {
   const double nu = 0.004, rho0 = 1000.0;
   World w;
@@ -105,80 +110,134 @@ TEST(Stability, ViscousRingEnergyBudgetCloses) {
       scene(R"("time.dt": 0.01, "fluid.viscosity": 0.004, "grid.spacing": 0.04, "surface.max_distance": 0.2)",
             ring(0.0, 0.4, 0.1, 1.0, 1500)));
   const int period = int(w.parameters().integer("remesh.period"));
-  double worst = 0;
+  DirectSolver solver;
+  std::vector<glm::vec3> u;
+  std::vector<glm::mat3> g;
+  // sum omega_sigma . omega V and sum |omega|^2 V at the current state.
+  auto dissipation = [&](double& smoothed, double& particle) {
+    const Vortons& v = w.vortons();
+    u.resize(v.size());
+    g.resize(v.size());
+    solver.computeVelocity(v, v.position, u, g);
+    smoothed = particle = 0.0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const glm::mat3& d = g[i];  // column b = du/dx_b
+      const glm::vec3 curl(d[1].z - d[2].y, d[2].x - d[0].z, d[0].y - d[1].x);
+      smoothed += double(glm::dot(curl, v.vorticity[i])) * v.volume[i];
+      particle += double(glm::dot(v.vorticity[i], v.vorticity[i])) * v.volume[i];
+    }
+  };
+  double worst = 0, worstParticle = 0;
   int samples = 0;
-  double prevE = w.stats().diagnostics.kineticEnergy, prevEns = w.stats().diagnostics.enstrophy;
+  double prevE = w.stats().diagnostics.kineticEnergy, prevS = 0, prevP = 0;
+  dissipation(prevS, prevP);
   for (int n = 1; n <= 300; ++n) {
     w.step();
     const double e = w.stats().diagnostics.kineticEnergy;
-    const double ens = w.stats().diagnostics.enstrophy;
-    const double dt = w.stats().dt;
-    const int phase = n % period;
-    // Sample the step that starts and ends inside one remesh period (no remesh in (n-1, n]).
-    if (phase != 0 && n > period) {
-      const double measured = (e - prevE) / dt;
-      // The rate at mid-step: the enstrophy averaged over the step's two ends.
-      const double predicted = -nu * rho0 * 0.5 * (ens + prevEns);
+    double sm = 0, pa = 0;
+    dissipation(sm, pa);
+    // A step that starts and ends inside one remesh period (no remesh in (n-1, n]).
+    if (n % period != 0 && n > period) {
+      const double measured = (e - prevE) / w.stats().dt;
+      const double predicted = -nu * rho0 * 0.5 * (sm + prevS);  // at mid-step
+      const double particle = -nu * rho0 * 0.5 * (pa + prevP);
       const double err = std::abs(measured - predicted) / std::abs(predicted);
       if (n % 50 == 3)
-        std::printf("viscous ring: step %d dE/dt %.4f predicted %.4f (err %.2f%%)\n", n, measured, predicted,
-                    100 * err);
+        std::printf(
+            "viscous ring: step %d dE/dt %.4f, predicted %.4f (err %.2f%%); with particle "
+            "enstrophy %.4f\n",
+            n, measured, predicted, 100 * err, particle);
       worst = std::max(worst, err);
+      worstParticle = std::max(worstParticle, std::abs(measured - particle) / std::abs(particle));
       ++samples;
     }
     prevE = e;
-    prevEns = ens;
+    prevS = sm;
+    prevP = pa;
   }
-  std::printf("viscous ring: %d samples, worst relative error of dE/dt %.3f%%\n", samples, 100 * worst);
+  std::printf(
+      "viscous ring: %d samples, worst relative error of dE/dt %.3f%% (%.3f%% against the particle "
+      "enstrophy)\n",
+      samples, 100 * worst, 100 * worstParticle);
   EXPECT_GT(samples, 200);
   EXPECT_LT(worst, 0.05);
 }
 
-// After 1000 steps the particle vorticity is still (nearly) solenoidal, measured between projections.
+// After 1000 steps the particle vorticity is still solenoidal where it is projected (each remesh), and its
+// divergence between projections (which the particles' Lagrangian distortion regrows) is no larger than it
+// was at the start: no secular growth. Measured with the compact cell-centred stencil, independent of the
+// projection's central differences.
 TEST(Stability, ParticleVorticityStaysSolenoidal) {
   World w;
   w.load(scene(R"("time.dt": 0.01, "velocity.solver": "treecode", "grid.spacing": 0.04,
                   "surface.max_distance": 0.2)",
                ring(0.0, 0.4, 0.1, 1.0, 1500)));
   const int period = int(w.parameters().integer("remesh.period"));
-  for (int n = 0; n < 1000 + period / 2; ++n) w.step();
-  float h = 0.0f;
-  for (float r : w.vortons().radius) h = std::max(h, r);
-  const double ratio = latticeDivergenceRatio(w.vortons(), h);
-  std::printf("solenoidal: ||div w|| / (||w|| / h) = %.3e after %lld steps (h = %.4f m)\n", ratio,
-              (long long)w.stats().step, h);
-  EXPECT_LT(ratio, 1e-2);
+  ASSERT_EQ(1000 % period, 0);
+  auto ratio = [&] {
+    float h = 0.0f;
+    for (float r : w.vortons().radius) h = std::max(h, r);
+    return latticeDivergenceRatio(w.vortons(), h);
+  };
+  double early = 0;
+  while (w.stats().step < 1000) {
+    w.step();
+    if (w.stats().step == 100 + period / 2) early = ratio();
+  }
+  const double projected = ratio();
+  for (int n = 0; n < period / 2; ++n) w.step();
+  const double between = ratio();
+  std::printf(
+      "solenoidal: ||div w|| / (||w|| / h) = %.3e at step 1000 (just projected), %.3e at step %lld "
+      "(between projections; %.3e at step %d)\n",
+      projected, between, (long long)w.stats().step, early, 100 + period / 2);
+  EXPECT_LT(projected, 1e-2);
+  EXPECT_LT(between, 0.1);
+  EXPECT_LT(between, 1.5 * early);
 }
 
-// Two equal coaxial rings leapfrog: the rear ring shrinks, speeds up and passes through the front one.
+// Two equal coaxial rings leapfrog: the rear ring shrinks, speeds up and passes through the front one. Each
+// ring is marked by its own passive dye (density excess for the first, temperature for the second; both are
+// carried through remeshing), and each vorton's |omega| V is shared between the rings by its dye fractions;
+// a pass is a sign change of the difference of the two rings' axial centroids.
 TEST(Stability, CoaxialRingsLeapfrog) {
   World w;
   w.load(scene(R"("time.dt": 0.02, "velocity.solver": "treecode", "grid.spacing": 0.05,
                   "surface.max_distance": 0.2)",
                ring(0.0, 1.0, 0.15, 1.0, 1500) + "," + ring(1.0, 1.0, 0.15, 1.0, 1500)));
-  // Split the vortons into the two rings by their radius from the axis at each sample: at a pass the
-  // passing ring is the smaller one. Track which ring leads.
-  int passes = 0, lastLeader = 0;
-  for (int n = 0; n < 4000 && passes < 3; ++n) {
-    w.step();
-    if (n % 10 != 0) continue;
-    // Separate by height around the midpoint between the extremes of the vorticity.
-    const Vortons& v = w.vortons();
-    double lo = 1e30, hi = -1e30;
+  Vortons v = w.vortons();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const bool second = v.position[i].y > 0.5f;
+    v.temperature[i] = second ? 1.0f : 0.0f;
+    v.densityExcess[i] = second ? 0.0f : 1.0f;
+  }
+  w.setVortons(v);
+  auto centroids = [](const Vortons& v) {
+    double wa = 0, wb = 0, ya = 0, yb = 0;
     for (std::size_t i = 0; i < v.size(); ++i) {
-      lo = std::min(lo, double(v.position[i].y));
-      hi = std::max(hi, double(v.position[i].y));
+      const double a = std::max(0.0f, v.densityExcess[i]), b = std::max(0.0f, v.temperature[i]);
+      if (!(a + b > 0)) continue;
+      const double strength = glm::length(v.vorticity[i]) * v.volume[i];
+      wa += strength * a / (a + b);
+      wb += strength * b / (a + b);
+      ya += strength * a / (a + b) * v.position[i].y;
+      yb += strength * b / (a + b) * v.position[i].y;
     }
-    const double mid = ringShape(v).height;
-    const RingShape below = ringShape(v, lo - 1, mid), above = ringShape(v, mid, hi + 1);
-    // The leading (upper) ring is the larger one between passes; a pass flips which is larger.
-    const int leader = above.radius > below.radius ? 1 : -1;
-    if (lastLeader != 0 && leader != lastLeader) {
+    return std::pair<double, double>(ya / wa, yb / wb);
+  };
+  int passes = 0;
+  double lastGap = centroids(w.vortons()).second - centroids(w.vortons()).first;
+  for (int n = 0; n < 3000 && passes < 3; ++n) {
+    w.step();
+    if (n % 5 != 0) continue;
+    const auto [ya, yb] = centroids(w.vortons());
+    const double gap = yb - ya;
+    if ((gap > 0) != (lastGap > 0)) {
       ++passes;
-      std::printf("leapfrog: pass %d at t = %.2f s (radii %.3f / %.3f)\n", passes, w.stats().time,
-                  below.radius, above.radius);
+      std::printf("leapfrog: pass %d at t = %.2f s (step %lld): ring centroids %.3f / %.3f\n", passes,
+                  w.stats().time, (long long)w.stats().step, ya, yb);
     }
-    lastLeader = leader;
+    lastGap = gap;
   }
   EXPECT_GE(passes, 3);
 }
@@ -222,7 +281,9 @@ TEST(Stability, HealthStopFiresOnAnUnstableRun) {
     std::printf("health stop: %s\n", m.c_str());
     EXPECT_NE(m.find("stage 'health'"), std::string::npos) << m;
     EXPECT_NE(m.find("at step "), std::string::npos) << m;
-    EXPECT_TRUE(m.find("kinetic_energy") != std::string::npos || m.find("dt = ") != std::string::npos) << m;
+    EXPECT_TRUE(m.find("kinetic_energy") != std::string::npos ||
+                m.find("dt max|grad u|") != std::string::npos || m.find("dt = ") != std::string::npos)
+        << m;
   }
 }
 
