@@ -42,39 +42,58 @@ Box latticeBox(const Vortons& v, float h, const glm::vec3& origin, int margin, s
   return b;
 }
 
-// out = D w: central-difference divergence (w = 0 outside the box), times 2h.
+// A box of cells between the box's nodes: (n - 1) per axis.
+Box cellsOf(const Box& b) {
+  Box c;
+  c.lo = b.lo;
+  c.n = glm::max(b.n - 1, glm::ivec3(0));
+  return c;
+}
+
+// out = D w, h times the divergence of the trilinear interpolant of the node values w at each cell centre:
+// per axis the mean of the cell's 4 edge differences. A compact stencil: unlike central differences it sees
+// every mode of the lattice field, the odd-even ones included.
 void divergence(const Box& b, const std::vector<glm::vec3>& w, std::vector<float>& out) {
-  out.resize(b.size());
-  parallel::forEach(0, std::size_t(b.n.z), [&](std::size_t zz) {
+  const Box c = cellsOf(b);
+  out.resize(c.size());
+  parallel::forEach(0, std::size_t(c.n.z), [&](std::size_t zz) {
     const int z = int(zz);
-    for (int y = 0; y < b.n.y; ++y)
-      for (int x = 0; x < b.n.x; ++x) {
+    for (int y = 0; y < c.n.y; ++y)
+      for (int x = 0; x < c.n.x; ++x) {
+        const std::size_t o = b.index(x, y, z);
         float d = 0.0f;
-        if (x + 1 < b.n.x) d += w[b.index(x + 1, y, z)].x;
-        if (x > 0) d -= w[b.index(x - 1, y, z)].x;
-        if (y + 1 < b.n.y) d += w[b.index(x, y + 1, z)].y;
-        if (y > 0) d -= w[b.index(x, y - 1, z)].y;
-        if (z + 1 < b.n.z) d += w[b.index(x, y, z + 1)].z;
-        if (z > 0) d -= w[b.index(x, y, z - 1)].z;
-        out[b.index(x, y, z)] = d;
+        for (int q = 0; q < 2; ++q)
+          for (int p = 0; p < 2; ++p) {
+            d += w[o + b.index(1, p, q)].x - w[o + b.index(0, p, q)].x;
+            d += w[o + b.index(p, 1, q)].y - w[o + b.index(p, 0, q)].y;
+            d += w[o + b.index(p, q, 1)].z - w[o + b.index(p, q, 0)].z;
+          }
+        out[c.index(x, y, z)] = 0.25f * d;
       }
   });
 }
 
-// out = D^T p (p = 0 outside the box), times 2h: out_a(k) = p(k - e_a) - p(k + e_a).
+// out = D^T p: each node gathers +-p/4 from the 8 cells around it, per axis the sign of its side.
 void divergenceTranspose(const Box& b, const std::vector<float>& p, std::vector<glm::vec3>& out) {
+  const Box c = cellsOf(b);
   out.resize(b.size());
   parallel::forEach(0, std::size_t(b.n.z), [&](std::size_t zz) {
     const int z = int(zz);
     for (int y = 0; y < b.n.y; ++y)
       for (int x = 0; x < b.n.x; ++x) {
         glm::vec3 g(0.0f);
-        if (x > 0) g.x += p[b.index(x - 1, y, z)];
-        if (x + 1 < b.n.x) g.x -= p[b.index(x + 1, y, z)];
-        if (y > 0) g.y += p[b.index(x, y - 1, z)];
-        if (y + 1 < b.n.y) g.y -= p[b.index(x, y + 1, z)];
-        if (z > 0) g.z += p[b.index(x, y, z - 1)];
-        if (z + 1 < b.n.z) g.z -= p[b.index(x, y, z + 1)];
+        // Cell (x - 1 + i, y - 1 + j, z - 1 + k) has this node on its high side along an axis whose offset
+        // is 0, on its low side where it is 1.
+        for (int k = 0; k < 2; ++k)
+          for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i) {
+              const int cx = x - 1 + i, cy = y - 1 + j, cz = z - 1 + k;
+              if (cx < 0 || cy < 0 || cz < 0 || cx >= c.n.x || cy >= c.n.y || cz >= c.n.z) continue;
+              const float v = 0.25f * p[c.index(cx, cy, cz)];
+              g.x += i == 0 ? v : -v;
+              g.y += j == 0 ? v : -v;
+              g.z += k == 0 ? v : -v;
+            }
         out[b.index(x, y, z)] = g;
       }
   });
@@ -120,16 +139,17 @@ ProjectionStats VorticityProjector::project(Vortons& v, const ProjectionSettings
     owner_[q] = int(i);
   }
 
-  // Solve (D D^T) phi = -D omega with the factors 2h folded in: D and D^T above are 2h times the operators.
+  // Solve (D D^T) phi = -D omega with the factor h folded in: D and D^T above are h times the operators.
   divergence(box, omega_, b_);
+  const std::size_t cells = b_.size();
   const double wNorm = norm2(omega_);
   const double bNorm = std::sqrt(dot(b_, b_));
-  st.divergenceBefore = wNorm > 0.0 ? 0.5 * bNorm / wNorm : 0.0;
+  st.divergenceBefore = wNorm > 0.0 ? bNorm / wNorm : 0.0;
   st.divergenceAfter = st.divergenceBefore;
   const double stop = std::max(s.tolerance * bNorm, 2e-7 * wNorm);
   if (!(bNorm > stop)) return st;
   for (float& x : b_) x = -x;
-  phi_.assign(m, 0.0f);
+  phi_.assign(cells, 0.0f);
   r_ = b_;
   p_ = r_;
   double rr = dot(r_, r_);
@@ -141,7 +161,7 @@ ProjectionStats VorticityProjector::project(Vortons& v, const ProjectionSettings
     if (!(pq > 0.0)) break;
     const float alpha = float(rr / pq);
     parallel::forEach(
-        0, m,
+        0, cells,
         [&](std::size_t i) {
           phi_[i] += alpha * p_[i];
           r_[i] -= alpha * q_[i];
@@ -151,7 +171,7 @@ ProjectionStats VorticityProjector::project(Vortons& v, const ProjectionSettings
     const float beta = float(rrNew / rr);
     rr = rrNew;
     parallel::forEach(
-        0, m, [&](std::size_t i) { p_[i] = r_[i] + beta * p_[i]; }, 8192);
+        0, cells, [&](std::size_t i) { p_[i] = r_[i] + beta * p_[i]; }, 8192);
   }
   st.iterations = it;
   divergenceTranspose(box, phi_, dtp_);
@@ -161,7 +181,7 @@ ProjectionStats VorticityProjector::project(Vortons& v, const ProjectionSettings
     maxOmega = std::max(maxOmega, glm::length(omega_[q]));
   }
   divergence(box, omega_, b_);
-  st.divergenceAfter = 0.5 * std::sqrt(dot(b_, b_)) / std::max(norm2(omega_), 1e-300);
+  st.divergenceAfter = std::sqrt(dot(b_, b_)) / std::max(norm2(omega_), 1e-300);
 
   // Write back: every vorton takes its node's corrected value (a node shared by several keeps their sum on
   // the first, zero on the rest); halo nodes above the threshold become vortons.
@@ -203,21 +223,10 @@ double latticeDivergenceRatio(const Vortons& v, float spacing) {
     const glm::ivec3 c = k[i] - box.lo;
     w[box.index(c.x, c.y, c.z)] += lattice.vorticity[i];
   }
-  // Cell-centred divergence of the trilinear interpolant, times h: per axis the mean of 4 edge differences.
+  std::vector<float> d;
+  divergence(box, w, d);
   double div2 = 0.0;
-  for (int z = 0; z + 1 < box.n.z; ++z)
-    for (int y = 0; y + 1 < box.n.y; ++y)
-      for (int x = 0; x + 1 < box.n.x; ++x) {
-        double d = 0.0;
-        for (int b = 0; b < 2; ++b)
-          for (int a = 0; a < 2; ++a) {
-            d += w[box.index(1, a, b) + box.index(x, y, z)].x - w[box.index(0, a, b) + box.index(x, y, z)].x;
-            d += w[box.index(a, 1, b) + box.index(x, y, z)].y - w[box.index(a, 0, b) + box.index(x, y, z)].y;
-            d += w[box.index(a, b, 1) + box.index(x, y, z)].z - w[box.index(a, b, 0) + box.index(x, y, z)].z;
-          }
-        d *= 0.25;
-        div2 += d * d;
-      }
+  for (float x : d) div2 += double(x) * x;
   const double wNorm = norm2(w);
   return wNorm > 0.0 ? std::sqrt(div2) / wNorm : 0.0;
 }

@@ -9,12 +9,15 @@
 // reprojection of Cottet & Poncet 2003), exact to the solver tolerance and free of the smoothing that
 // replacing omega by the curl of the regularized velocity would add.
 //
-// Discretization: D is the central-difference divergence over a box of lattice nodes (the vortons' nodes
-// plus a margin), with omega = 0 outside the box; the correction is omega' = omega + D^T phi, where
-// D D^T phi = -D omega (D D^T is the wide 7-point Laplacian with phi = 0 outside the box: symmetric positive
-// semi-definite, and -D omega lies in its range), solved by conjugate gradients. Then D omega' = 0 to the
-// tolerance. The correction is non-zero in a halo around the support; halo nodes whose |omega'| exceeds
-// dropThreshold times the largest |omega| become new vortons (zero scalars), smaller ones are dropped.
+// Discretization: D maps the node values to the cell centres between them, D omega = h times the divergence
+// of the trilinear interpolant (per axis the mean of a cell's four edge differences), over a box of nodes
+// (the vortons' plus a margin) with omega = 0 outside. A compact stencil, so it sees every lattice mode; the
+// central-difference divergence misses the odd-even ones, and a field projected with it kept a grid-scale
+// divergent part of 4-7 % of |omega| / h. The correction is omega' = omega + D^T phi with
+// D D^T phi = -D omega (symmetric positive semi-definite; -D omega lies in its range), solved by conjugate
+// gradients. Then D omega' = 0 to the tolerance. The correction is non-zero in a halo around the support;
+// halo nodes whose |omega'| exceeds dropThreshold times the largest |omega| become new vortons (zero
+// scalars), smaller ones are dropped.
 //
 // Inputs: vortons on the lattice origin + k h (as Remesher writes them; others are rejected with an
 // InputError), spacing h (m). Cost O(B * iterations) for B box nodes (iterations grow like the box's edge in
@@ -40,7 +43,7 @@ struct ProjectionSettings {
 };
 
 struct ProjectionStats {
-  double divergenceBefore = 0.0;  // ||D omega||_2 / (||omega||_2 / h) over the box, dimensionless
+  double divergenceBefore = 0.0;  // ||div omega||_2 / (||omega||_2 / h) over the box (the D above)
   double divergenceAfter = 0.0;   // the same after the projection
   int iterations = 0;
   std::size_t added = 0;  // halo vortons created
@@ -58,10 +61,8 @@ class VorticityProjector {
 };
 
 // ||div omega||_2 / (||omega||_2 / h) of a vorton set, measured on the M4' lattice of spacing h: the vortons'
-// strengths are remeshed onto it, and div omega is taken at the cell centres from the trilinear interpolant
-// (the mean of the four edge differences per axis), a compact stencil unlike the projection's central one, so
-// it also sees the odd-even modes that central differences miss. 0 for a solenoidal field, O(1) for an
-// arbitrary one.
+// strengths are remeshed onto it and div omega is taken with the compact stencil D above. 0 for a solenoidal
+// field, O(1) for an arbitrary one.
 double latticeDivergenceRatio(const Vortons& v, float spacing);
 
 }  // namespace eddy

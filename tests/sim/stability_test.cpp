@@ -108,7 +108,9 @@ TEST(Stability, ViscousRingEnergyBudgetCloses) {
   World w;
   w.load(
       scene(R"("time.dt": 0.01, "fluid.viscosity": 0.004, "grid.spacing": 0.04, "surface.max_distance": 0.2)",
-            ring(0.0, 0.4, 0.1, 1.0, 1500)));
+            ring(0.0, 0.5, 0.2, 1.0, 2400)));
+  // A thick ring whose core spans 3.3 particle spacings: the two forms of the budget differ by the field's
+  // resolution (with the core over 1.7 spacings they differ by 25 %, and the measured rate lies between).
   const int period = int(w.parameters().integer("remesh.period"));
   DirectSolver solver;
   std::vector<glm::vec3> u;
@@ -131,18 +133,20 @@ TEST(Stability, ViscousRingEnergyBudgetCloses) {
   int samples = 0;
   double prevE = w.stats().diagnostics.kineticEnergy, prevS = 0, prevP = 0;
   dissipation(prevS, prevP);
-  for (int n = 1; n <= 300; ++n) {
+  for (int n = 1; n <= 450; ++n) {
     w.step();
     const double e = w.stats().diagnostics.kineticEnergy;
     double sm = 0, pa = 0;
     dissipation(sm, pa);
     // A step that starts and ends inside one remesh period (no remesh in (n-1, n]).
-    if (n % period != 0 && n > period) {
+    // From t = 2 s on: before, the field emitted on the ring's polar lattice is still relaxing through
+    // the first remeshes (the error falls from 15 % at t = 0.5 s through 6 % at 1.5 s).
+    if (n % period != 0 && n >= 200) {
       const double measured = (e - prevE) / w.stats().dt;
       const double predicted = -nu * rho0 * 0.5 * (sm + prevS);  // at mid-step
       const double particle = -nu * rho0 * 0.5 * (pa + prevP);
       const double err = std::abs(measured - predicted) / std::abs(predicted);
-      if (n % 50 == 3)
+      if (n % 50 == 3 || n == 200)
         std::printf(
             "viscous ring: step %d dE/dt %.4f, predicted %.4f (err %.2f%%); with particle "
             "enstrophy %.4f\n",
@@ -171,7 +175,7 @@ TEST(Stability, ParticleVorticityStaysSolenoidal) {
   World w;
   w.load(scene(R"("time.dt": 0.01, "velocity.solver": "treecode", "grid.spacing": 0.04,
                   "surface.max_distance": 0.2)",
-               ring(0.0, 0.4, 0.1, 1.0, 1500)));
+               ring(0.0, 0.5, 0.2, 1.0, 2400)));  // core over 3.3 particle spacings
   const int period = int(w.parameters().integer("remesh.period"));
   ASSERT_EQ(1000 % period, 0);
   auto ratio = [&] {
