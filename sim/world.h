@@ -5,8 +5,8 @@
 // velocity evaluation per stage after the first:
 //   velocity (u, grad u at x_n, cached) -> vorticity rate -> [stage state -> velocity -> vorticity rate]...
 //   -> advect vortons (and tracers) -> viscous diffusion (PSE, explicit sub-steps) -> particle operations
-//   -> periodic remeshing -> splat density at x_{n+1} -> identify + eikonal
-//   (SDF) -> velocity at x_{n+1} -> diagnostics.
+//   -> periodic remeshing (M4', then the solenoidal projection and the moment-restoring drop) -> splat
+//   density at x_{n+1} -> identify + eikonal (SDF) -> velocity at x_{n+1} -> diagnostics -> health checks.
 // The baroclinic term at every stage samples the density grid splatted at x_n. Tracers move with the
 // solver's velocity evaluated at them at every stage (tracers.velocity = direct), or with a velocity grid the
 // solver fills once per step at x_n (tracers.velocity = grid: the article's hybrid, far cheaper for many
