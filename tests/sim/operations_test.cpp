@@ -87,7 +87,9 @@ TEST(ParticleOps, KillOutsideRemovesWhatLeavesTheBox) {
   for (int n = 0; n < 101; ++n) {
     w.step();
     for (const glm::vec3& x : w.tracers().position) ASSERT_LE(x.x, 0.5f);
-    if (n == 49) EXPECT_NEAR(double(w.tracers().size()), 100.0, 20.0);  // those that started at x < 0
+    if (n == 49) {
+      EXPECT_NEAR(double(w.tracers().size()), 100.0, 20.0);  // those that started at x < 0
+    }
   }
   // After 1.01 s at 1 m/s every tracer (x in [-0.5, 0.5] at the start) has crossed x = 0.5.
   EXPECT_EQ(w.tracers().size(), 0u);
