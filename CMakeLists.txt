@@ -20,6 +20,12 @@ set(EDDY_SANITIZE "" CACHE STRING "Sanitizers to enable: address,undefined or th
 # to instrument everything.
 set(EDDY_SANITIZE_SKIP "sim/velocity/treecode_solver.cpp" CACHE STRING "Sources built without EDDY_SANITIZE")
 option(EDDY_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; see scripts/fuzz)" OFF)
+# Which code libFuzzer's coverage instrumentation guides: "inputs" (the readers and parsers in engine/ and
+# the CLI options, where the inputs' structure is decided) or "all" (the simulation too). Coverage
+# instrumentation of every comparison slows the numerical loops by 10-40x, so the sanitizer build that also
+# runs the test suite takes "inputs"; a dedicated fuzzing build can take "all".
+set(EDDY_FUZZ_COVERAGE "inputs" CACHE STRING "Code instrumented for libFuzzer coverage: inputs or all")
+set_property(CACHE EDDY_FUZZ_COVERAGE PROPERTY STRINGS inputs all)
 
 add_compile_options(-Wall -Wextra)
 if(EDDY_NATIVE_V3)
@@ -28,6 +34,10 @@ endif()
 if(EDDY_SANITIZE)
   add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${EDDY_SANITIZE})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # Instrumented loops do not vectorize; clang says so for every `omp simd` loop.
+    add_compile_options(-Wno-pass-failed)
+  endif()
 endif()
 
 if(EDDY_BUILD_FUZZ)
@@ -36,8 +46,19 @@ if(EDDY_BUILD_FUZZ)
   endif()
   # -Wno-psabi: clang notes that the treecode's inline 8-float vector helpers would pass AVX vectors by a
   # different ABI without -mavx; they are always inlined, so no call crosses that ABI.
-  add_compile_options(-fsanitize=fuzzer-no-link -Wno-psabi)
+  add_compile_options(-Wno-psabi)
+  if(EDDY_FUZZ_COVERAGE STREQUAL "all")
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  elseif(NOT EDDY_FUZZ_COVERAGE STREQUAL "inputs")
+    message(FATAL_ERROR "EDDY_FUZZ_COVERAGE must be inputs or all, not '${EDDY_FUZZ_COVERAGE}'")
+  endif()
 endif()
+# eddy_fuzz_coverage(TARGET): instrument an input-facing library for libFuzzer coverage.
+function(eddy_fuzz_coverage target)
+  if(EDDY_BUILD_FUZZ AND EDDY_FUZZ_COVERAGE STREQUAL "inputs")
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 
 find_package(PkgConfig REQUIRED)
 find_package(TBB 2021.8 REQUIRED CONFIG)

@@ -6,6 +6,7 @@ add_library(eddy_cli_options STATIC
   eddy/scene_options.cpp
 )
 target_link_libraries(eddy_cli_options PUBLIC eddy_sim)
+eddy_fuzz_coverage(eddy_cli_options)
 
 add_library(eddy_cli STATIC
   eddy/output_file.cpp

@@ -13,6 +13,14 @@
 #include "engine/error.h"
 #include "engine/parallel.h"
 
+// The loops marked EDDY_IVDEP carry no dependence through their (not restrict-qualified) pointers; tell
+// the vectorizer so in each compiler's dialect.
+#if defined(__clang__)
+#define EDDY_IVDEP _Pragma("clang loop vectorize(assume_safety)")
+#else
+#define EDDY_IVDEP _Pragma("GCC ivdep")
+#endif
+
 namespace eddy {
 namespace {
 
@@ -47,7 +55,7 @@ template <int W>
       const std::size_t out0 = std::size_t(s * L * p + j) * w, dOut = std::size_t(L) * w;
       if (p == 2) {
         const float wr = tr[0], wi = ti[0];
-#pragma GCC ivdep
+        EDDY_IVDEP
         for (int b = 0; b < w; ++b) {
           const float ar = ir[in0 + b], ai = ii[in0 + b];
           const float xr = ir[in0 + dIn + b], xi = ii[in0 + dIn + b];
@@ -59,7 +67,7 @@ template <int W>
         }
       } else if (p == 4) {
         const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1], w3r = tr[2], w3i = ti[2];
-#pragma GCC ivdep
+        EDDY_IVDEP
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
@@ -82,7 +90,7 @@ template <int W>
       } else if (p == 3) {
         const float w1r = tr[0], w1i = ti[0], w2r = tr[1], w2i = ti[1];
         constexpr float c = -0.5f, sn = -0.86602540378443864676f;  // exp(-2 pi i / 3)
-#pragma GCC ivdep
+        EDDY_IVDEP
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];
@@ -104,7 +112,7 @@ template <int W>
         constexpr float c1 = 0.30901699437494742f,
                         c2 = -0.80901699437494742f;                            // cos(2 pi / 5), cos(4 pi / 5)
         constexpr float s1 = 0.95105651629515357f, s2 = 0.58778525229247313f;  // sin(2 pi / 5), sin(4 pi / 5)
-#pragma GCC ivdep
+        EDDY_IVDEP
         for (int b = 0; b < w; ++b) {
           const float t0r = ir[in0 + b], t0i = ii[in0 + b];
           const float x1r = ir[in0 + dIn + b], x1i = ii[in0 + dIn + b];

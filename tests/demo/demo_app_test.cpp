@@ -44,6 +44,26 @@ bool hasXvfbRun() {
   return std::system("command -v xvfb-run >/dev/null 2>&1") == 0;
 }
 
+// The command prefix that starts eddy-demo: Xvfb when there is no display, and in AddressSanitizer builds no
+// leak check in the window process. Mesa's GLX loads its DRI driver with dlopen and unloads it before exit,
+// so the driver's own allocations are reported from an "<unknown module>" that no suppression can name; the
+// panels and the simulation thread are leak-checked in-process through OSMesa (panels_test.cpp).
+std::string demoPrefix() {
+  std::string prefix;
+#if defined(__SANITIZE_ADDRESS__)
+#define EDDY_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define EDDY_TEST_ASAN 1
+#endif
+#endif
+#ifdef EDDY_TEST_ASAN
+  prefix += "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" ";
+#endif
+  if (!hasDisplay()) prefix += "xvfb-run -a -s \"-screen 0 1280x720x24\" ";
+  return prefix;
+}
+
 // Pixels whose colour differs from `background` by more than a small tolerance (rounding between a window
 // and OSMesa, and -march differences, stay below it).
 double differingFraction(const Image& a, const Image& b, int tolerance = 24) {
@@ -57,11 +77,8 @@ double differingFraction(const Image& a, const Image& b, int tolerance = 24) {
 }
 
 TEST(DemoApp, ScreenshotAfterThirtyFramesShowsLiquid) {
-  std::string prefix;
-  if (!hasDisplay()) {
-    if (!hasXvfbRun()) GTEST_SKIP() << "no DISPLAY and no xvfb-run: cannot open a window";
-    prefix = "xvfb-run -a -s \"-screen 0 1280x720x24\" ";
-  }
+  if (!hasDisplay() && !hasXvfbRun()) GTEST_SKIP() << "no DISPLAY and no xvfb-run: cannot open a window";
+  const std::string prefix = demoPrefix();
   const std::string scenePath = std::string(EDDY_ASSET_DIR) + "/scenes/falling-drop.json";
   const std::string out = (std::filesystem::temp_directory_path() / "eddy-demo-test-shot.png").string();
   std::filesystem::remove(out);
@@ -109,11 +126,8 @@ TEST(DemoApp, ScreenshotAfterThirtyFramesShowsLiquid) {
 }
 
 TEST(DemoApp, ScreenshotWithPanelsShowsThem) {
-  std::string prefix;
-  if (!hasDisplay()) {
-    if (!hasXvfbRun()) GTEST_SKIP() << "no DISPLAY and no xvfb-run: cannot open a window";
-    prefix = "xvfb-run -a -s \"-screen 0 1280x720x24\" ";
-  }
+  if (!hasDisplay() && !hasXvfbRun()) GTEST_SKIP() << "no DISPLAY and no xvfb-run: cannot open a window";
+  const std::string prefix = demoPrefix();
   const auto dir = std::filesystem::temp_directory_path();
   const std::string scenePath = (dir / "eddy-demo-test-small.json").string();
   std::ofstream(scenePath) << toJson(test::smallScene()).dump(2);

@@ -247,15 +247,15 @@ TEST_F(PanelsTest, KeysDriveTheSimulation) {
   frame();
   ImGuiIO& io = ImGui::GetIO();
   io.MousePos = ImVec2(kWidth * 0.5f, kHeight * 0.5f);  // over the picture, not a panel
-  io.KeysDown['S'] = true;
+  io.KeysDown[int('S')] = true;
   frame();
-  io.KeysDown['S'] = false;
+  io.KeysDown[int('S')] = false;
   frame();
   sim_->waitIdle();
   EXPECT_EQ(sim_->snapshot()->frame->step, 1);
-  io.KeysDown['H'] = true;
+  io.KeysDown[int('H')] = true;
   frame();
-  io.KeysDown['H'] = false;
+  io.KeysDown[int('H')] = false;
   EXPECT_FALSE(ui_->panelsVisible());
 }
 
