@@ -25,7 +25,8 @@ void checkBudget(std::size_t have, double count, const ParticleBudget& budget, c
                "this emitter would make about " + std::to_string(std::llround(count)) +
                    " vortons, taking the scene to " + std::to_string(std::llround(double(have) + count)) +
                    ", more than the budget of " + std::to_string(budget.maxVortons) +
-                   " vortons for all emitters and operations together; use fewer or coarser emitters"));
+                   " vortons for all emitters and operations together; use fewer or coarser emitters (" +
+                   kRaiseVortonBudget + ")"));
 }
 
 // Two unit vectors completing axis to a right-handed frame (e1 x e2 = axis).

@@ -125,7 +125,8 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
         throw InputError(describe(file, prefix + ".core_radius",
                                   "each shed ring would hold " + std::to_string(op.ringVortons) +
                                       " vortons (2 pi radius / core_radius), more than the budget of " +
-                                      std::to_string(budget_.maxVortons) + " vortons; increase core_radius"));
+                                      std::to_string(budget_.maxVortons) +
+                                      " vortons; increase core_radius (" + kRaiseVortonBudget + ")"));
       }
       op.density = float(r.number("density_excess", -1e5, 1e5, 0.0, "kg/m^3"));
     }
@@ -168,7 +169,8 @@ void ParticleOps::checkBudget(std::size_t index, const char* field, double n, co
                                 std::to_string(std::llround(have)) + " live) would pass the budget of " +
                                 std::to_string(limit) + " " + kind +
                                 " for the whole scene; lower the count or rate, or remove old particles "
-                                "with kill_age"));
+                                "with kill_age (" +
+                                (vortons ? kRaiseVortonBudget : kRaiseTracerBudget) + ")"));
 }
 
 void ParticleOps::emit(Op& op, std::size_t n, Vortons& v, Tracers& t) {

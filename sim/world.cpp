@@ -189,8 +189,8 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   params_.setAll(scene.parameters, scene.path, "parameters");
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
   Vortons v;
-  const float maxExcess = emitScene(scene.emitters, scene.path, v, seed);
-  ops_.load(scene.operations, scene.path, seed);
+  const float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
+  ops_.load(scene.operations, scene.path, seed, budget_);
   opsJson_ = scene.operations;
   opsInjectEnergy_ = false;
   for (const auto& op : scene.operations) {
@@ -221,7 +221,7 @@ void World::setVortons(Vortons v) {
 }
 
 void World::reset() {
-  ops_.load(opsJson_, opsFile_, seed_);
+  ops_.load(opsJson_, opsFile_, seed_, budget_);
   Vortons v;
   Tracers t;
   ops_.emitInitial(v, t);  // re-advances the operations' random streams exactly as load did

@@ -74,6 +74,10 @@ class World {
   // the step-0 state: density grid, SDF, velocity and diagnostics. `overrides` are "key=value" assignments
   // (the CLI's --set) applied after the scene's own parameters. `seed` drives any randomized emitter.
   void load(const SceneFile& scene, std::uint64_t seed = 1, std::span<const std::string> overrides = {});
+  // The most vortons and tracers the scene's emitters and operations may create (sim/budgets.h); takes
+  // effect at the next load or reset.
+  void setBudget(const ParticleBudget& budget) { budget_ = budget; }
+  const ParticleBudget& budget() const { return budget_; }
   // Replaces the vortons (tests, embedding) and rebuilds the step-0 state.
   void setVortons(Vortons v);
   void reset();  // back to the vortons as loaded
@@ -110,6 +114,7 @@ class World {
   Vortons initial_, vortons_, midpoint_;
   Tracers initialTracers_, tracers_;
   ParticleOps ops_;
+  ParticleBudget budget_;
   nlohmann::json opsJson_;
   std::string opsFile_;
   bool opsInjectEnergy_ = false;

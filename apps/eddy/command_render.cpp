@@ -29,6 +29,8 @@ options:
   --set KEY=VALUE  override a declared parameter (repeatable)
   --threads T      worker threads, [0, 1024]; 0 = all cores
   --seed S         seed of randomized emitters (default 1)
+  --max-vortons N  particle budgets, as for eddy run
+  --max-tracers N
   --help           this text
 )";
 

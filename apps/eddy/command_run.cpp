@@ -40,6 +40,9 @@ options:
   --set KEY=VALUE    override a declared parameter after the scene's own (repeatable), e.g. --set time.dt=0.005
   --threads T        worker threads, T in [0, 1024]; 0 = all cores (default 0)
   --seed S           seed of randomized emitters, S in [0, 2^63) (default 1)
+  --max-vortons N    most vortons all emitters and operations together may create, N in [1, 1e8]
+                     (default 2000000; about 0.5 KB of memory each)
+  --max-tracers N    most passive tracers, N in [0, 1e9] (default 4000000; about 70 bytes each)
   --width W          frame width in pixels, [1, 16384] (default: the scene's render.width, else 640)
   --height H         frame height in pixels, [1, 16384] (default: the scene's render.height, else 360)
   --quiet            no progress line and no timing table

@@ -15,6 +15,10 @@ void parseSceneOption(cli::Args& a, const std::string& arg, SceneOptions& o, con
     o.threads = int(a.integer(arg, 0, 1024));
   } else if (arg == "--seed") {
     o.seed = a.integer(arg, 0, std::numeric_limits<long long>::max());
+  } else if (arg == "--max-vortons") {
+    o.budget.maxVortons = std::size_t(a.integer(arg, 1, kMaxVortonBudget));
+  } else if (arg == "--max-tracers") {
+    o.budget.maxTracers = std::size_t(a.integer(arg, 0, kMaxTracerBudget));
   } else if (arg == "--width") {
     o.width = int(a.integer(arg, 1, 16384));
   } else if (arg == "--height") {
@@ -41,6 +45,7 @@ LoadedScene loadScene(const SceneOptions& o, World& world, const std::string& co
   if (o.width) l.render.width = o.width;
   if (o.height) l.render.height = o.height;
   try {
+    world.setBudget(o.budget);
     world.load(l.scene, std::uint64_t(o.seed), o.sets);
   } catch (const InputError& e) {
     if (e.parameters().empty()) throw;  // already names its file and field

@@ -11,6 +11,7 @@
 #include "engine/parameters.h"
 #include "engine/scene.h"
 #include "render/render_settings.h"
+#include "sim/budgets.h"
 
 namespace eddy {
 
@@ -22,6 +23,7 @@ struct SceneOptions {
   int threads = 0;
   long long seed = 1;
   int width = 0, height = 0;  // 0: the scene's render size
+  ParticleBudget budget;      // --max-vortons, --max-tracers
 };
 
 // Consumes `arg` (and its value) when it is a shared option or the scene path; returns false for anything

@@ -269,7 +269,9 @@ TEST_F(Reliability, TotalParticleBudgetsAcrossEmittersAndOperations) {
   }
   Result r = eddy("run " + write("many.json", scene.dump()) + " --steps 1 --frames-every 0 --out " + out());
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_TRUE(contains(r.output, "many.json") && contains(r.output, "budget of 2000000 vortons")) << r.output;
+  EXPECT_TRUE(contains(r.output, "many.json") && contains(r.output, "budget of 2000000 vortons") &&
+              contains(r.output, "--max-vortons"))
+      << r.output;
   // Two operations of 3 M tracers each.
   scene = {{"version", 1},
            {"operations", {{{"type", "emit"}, {"count", 3000000}}, {{"type", "emit"}, {"count", 3000000}}}}};
@@ -285,6 +287,40 @@ TEST_F(Reliability, TotalParticleBudgetsAcrossEmittersAndOperations) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "rate.json: step 1") && contains(r.output, "operations[0].rate"))
       << r.output;
+}
+
+// The person running the CLI may lower or raise the budgets; the message names the limit in force.
+TEST_F(Reliability, BudgetsAreSetFromTheCommandLine) {
+  nlohmann::json scene = {{"version", 1}, {"emitters", nlohmann::json::array()}};
+  for (int i = 0; i < 3; ++i) {
+    scene["emitters"].push_back({{"type", "vortex_ring"},
+                                 {"center", {0, 2 * i, 0}},
+                                 {"ring_radius", 0.5},
+                                 {"core_radius", 0.1},
+                                 {"circulation", 1},
+                                 {"vortons", 400}});
+  }
+  const std::string file = write("three.json", scene.dump());
+  const std::string run = "run " + file + " --steps 1 --frames-every 0 --quiet --out " + out();
+  Result r = eddy(run + " --max-vortons 1000");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "emitters[2]") && contains(r.output, "budget of 1000 vortons") &&
+              contains(r.output, "--max-vortons"))
+      << r.output;
+  r = eddy(run + " --max-vortons 1300");
+  EXPECT_EQ(r.code, 0) << r.output;
+  const nlohmann::json tracers = {{"version", 1}, {"operations", {{{"type", "emit"}, {"count", 3000}}}}};
+  const std::string emit =
+      "run " + write("tracers.json", tracers.dump()) + " --steps 1 --frames-every 0 --quiet --out " + out();
+  r = eddy(emit + " --max-tracers 2000");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "budget of 2000 tracers") && contains(r.output, "--max-tracers"))
+      << r.output;
+  r = eddy(emit + " --max-tracers 3000");
+  EXPECT_EQ(r.code, 0) << r.output;
+  r = eddy(run + " --max-vortons 0");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "--max-vortons")) << r.output;
 }
 
 TEST_F(Reliability, MessagesQuoteAtMostAnExcerpt) {
