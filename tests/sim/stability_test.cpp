@@ -14,7 +14,7 @@
 #include "engine/error.h"
 #include "engine/scene.h"
 #include "sim/dynamics/vorticity_projection.h"
-#include "sim/velocity/direct_solver.h"
+#include "sim/velocity/treecode_solver.h"
 #include "sim/world.h"
 
 namespace eddy {
@@ -65,7 +65,7 @@ RingShape ringShape(const Vortons& v, double yMin = -1e30, double yMax = 1e30) {
   return s;
 }
 
-// An inviscid thin ring (a/R = 0.1, remeshed) over 2300 steps and more than 10 R of travel. Linear impulse
+// An inviscid thin ring (a/R = 0.1, remeshed) over 2000 steps and more than 10 R of travel. Linear impulse
 // is conserved (remeshing and the threshold drop give it back exactly; what is left is the time stepping).
 // Energy and core radius are NOT within the 1 % and 10 % one would want: at the two particle spacings per
 // core radius that a one-minute test affords, every remesh and threshold drop dissipates at the grid scale
@@ -73,7 +73,7 @@ RingShape ringShape(const Vortons& v, double yMin = -1e30, double yMax = 1e30) {
 TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
   const double R = 1.0, a = 0.1;
   World w;
-  w.load(scene(R"("time.dt": 0.02, "velocity.solver": "treecode", "grid.spacing": 0.1,
+  w.load(scene(R"("time.dt": 0.025, "velocity.solver": "treecode", "grid.spacing": 0.1,
                   "surface.max_distance": 0.3)",
                ring(0.0, R, a, 1.0, 2000)));
   const double e0 = w.stats().diagnostics.kineticEnergy;
@@ -81,7 +81,7 @@ TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
   const RingShape s0 = ringShape(w.vortons());
   const double y0 = w.stats().diagnostics.centroid.y;
   double worstE = 0, worstP = 0;
-  const int steps = 2300;
+  const int steps = 2000;
   for (int n = 1; n <= steps; ++n) {
     w.step();
     const double e = w.stats().diagnostics.kineticEnergy;
@@ -94,7 +94,7 @@ TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
   std::printf(
       "thin ring: %d steps, t = %.2f s, travel %.2f R, max |dE/E0| %.3e, max |dP|/|P0| %.3e, core "
       "%.4f -> %.4f (%.2f%%), %zu vortons\n",
-      2000, w.stats().time, travel, worstE, worstP, s0.core, s1.core, 100.0 * (s1.core - s0.core) / s0.core,
+      steps, w.stats().time, travel, worstE, worstP, s0.core, s1.core, 100.0 * (s1.core - s0.core) / s0.core,
       w.vortons().size());
   EXPECT_GE(travel, 10.0);
   EXPECT_LT(worstP, 0.005);
@@ -111,13 +111,19 @@ TEST(Stability, InviscidThinRingConservesEnergyImpulseAndCore) {
 TEST(Stability, ViscousRingEnergyBudgetCloses) {
   const double nu = 0.004, rho0 = 1000.0;
   World w;
-  w.load(
-      scene(R"("time.dt": 0.01, "fluid.viscosity": 0.004, "grid.spacing": 0.04, "surface.max_distance": 0.2)",
-            ring(0.0, 0.5, 0.2, 1.0, 2400)));
+  w.load(scene(
+      R"("time.dt": 0.01, "fluid.viscosity": 0.004, "velocity.solver": "treecode", "velocity.theta": 0.4,
+               "grid.spacing": 0.04, "surface.max_distance": 0.2)",
+      ring(0.0, 0.5, 0.2, 1.0, 2400)));
   // A thick ring whose core spans 3.3 particle spacings: the two forms of the budget differ by the field's
   // resolution (with the core over 1.7 spacings they differ by 25 %, and the measured rate lies between).
   const int period = int(w.parameters().integer("remesh.period"));
-  DirectSolver solver;
+  // The run and the dissipation both use the treecode at theta = 0.4 (velocity within about 1e-5 and its
+  // gradient within 1e-4 of the direct sum), far below the 5 % being checked.
+  TreecodeSolver solver;
+  VelocityOptions options;
+  options.theta = 0.4f;
+  solver.configure(options);
   std::vector<glm::vec3> u;
   std::vector<glm::mat3> g;
   // sum omega_sigma . omega V and sum |omega|^2 V at the current state.
@@ -136,22 +142,24 @@ TEST(Stability, ViscousRingEnergyBudgetCloses) {
   };
   double worst = 0, worstParticle = 0;
   int samples = 0;
+  // From t = 2 s (step 200) on: before, the field emitted on the ring's polar lattice is still relaxing
+  // through the first remeshes (the error falls from 15 % at t = 0.5 s through 6 % at 1.5 s).
+  const int firstSample = 200;
+  while (w.stats().step < firstSample - 1) w.step();
   double prevE = w.stats().diagnostics.kineticEnergy, prevS = 0, prevP = 0;
   dissipation(prevS, prevP);
-  for (int n = 1; n <= 450; ++n) {
+  for (int n = firstSample; n <= 450; ++n) {
     w.step();
     const double e = w.stats().diagnostics.kineticEnergy;
     double sm = 0, pa = 0;
     dissipation(sm, pa);
     // A step that starts and ends inside one remesh period (no remesh in (n-1, n]).
-    // From t = 2 s on: before, the field emitted on the ring's polar lattice is still relaxing through
-    // the first remeshes (the error falls from 15 % at t = 0.5 s through 6 % at 1.5 s).
-    if (n % period != 0 && n >= 200) {
+    if (n % period != 0) {
       const double measured = (e - prevE) / w.stats().dt;
       const double predicted = -nu * rho0 * 0.5 * (sm + prevS);  // at mid-step
       const double particle = -nu * rho0 * 0.5 * (pa + prevP);
       const double err = std::abs(measured - predicted) / std::abs(predicted);
-      if (n % 50 == 3 || n == 200)
+      if (n % 50 == 3 || n == firstSample + 1)
         std::printf(
             "viscous ring: step %d dE/dt %.4f, predicted %.4f (err %.2f%%); with particle "
             "enstrophy %.4f\n",
@@ -178,8 +186,8 @@ TEST(Stability, ViscousRingEnergyBudgetCloses) {
 // projection's central differences.
 TEST(Stability, ParticleVorticityStaysSolenoidal) {
   World w;
-  w.load(scene(R"("time.dt": 0.01, "velocity.solver": "treecode", "grid.spacing": 0.04,
-                  "surface.max_distance": 0.2)",
+  w.load(scene(R"("time.dt": 0.01, "velocity.solver": "treecode", "velocity.theta": 0.8,
+                  "grid.spacing": 0.04, "surface.max_distance": 0.2)",
                ring(0.0, 0.5, 0.2, 1.0, 2400)));  // core over 3.3 particle spacings
   const int period = int(w.parameters().integer("remesh.period"));
   ASSERT_EQ(1000 % period, 0);
@@ -211,7 +219,7 @@ TEST(Stability, ParticleVorticityStaysSolenoidal) {
 // a pass is a sign change of the difference of the two rings' axial centroids.
 TEST(Stability, CoaxialRingsLeapfrog) {
   World w;
-  w.load(scene(R"("time.dt": 0.02, "velocity.solver": "treecode", "grid.spacing": 0.05,
+  w.load(scene(R"("time.dt": 0.04, "velocity.solver": "treecode", "grid.spacing": 0.05,
                   "surface.max_distance": 0.2)",
                ring(0.0, 1.0, 0.15, 1.0, 1500) + "," + ring(1.0, 1.0, 0.15, 1.0, 1500)));
   Vortons v = w.vortons();
