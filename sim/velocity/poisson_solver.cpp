@@ -24,6 +24,27 @@
 namespace eddy {
 namespace {
 
+// The Gaussian core's K(r^2) = g(rho) / r^3, rho = r / delta, g(rho) = erf(rho / sqrt2) - sqrt(2 / pi) rho
+// exp(-rho^2 / 2) (kernels.h), in double for the kernel spectra: from its Taylor series sqrt(2 / pi) /
+// delta^3 sum_n (-1)^n rho^2n / ((2n + 3) 2^n n!) below rho = 0.5, where the closed form cancels, and from
+// the closed form beyond.
+double gaussianK(double r2, double delta) {
+  const double rho2 = r2 / (delta * delta),
+               norm = std::sqrt(2.0 / std::numbers::pi) / (delta * delta * delta);
+  if (rho2 < 0.25) {
+    double sum = 0.0, term = 1.0;  // term = (-1)^n rho^2n / (2^n n!)
+    for (int n = 0; n < 12; ++n) {
+      sum += term / (2 * n + 3);
+      term *= -rho2 / (2.0 * (n + 1));
+    }
+    return norm * sum;
+  }
+  const double r = std::sqrt(r2), rho = std::sqrt(rho2);
+  const double g =
+      std::erf(rho / std::numbers::sqrt2) - std::sqrt(2.0 / std::numbers::pi) * rho * std::exp(-0.5 * rho2);
+  return g / (r2 * r);
+}
+
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -597,8 +618,9 @@ bool PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   h_ = h;
   delta_ = delta;
   ++calls_;
+  const CoreKind core = options_.core;
   for (KernelSpectra& k : kernels_) {
-    if (k.n[0] == nx && k.n[1] == ny && k.n[2] == nz && k.h == h && k.delta == delta) {
+    if (k.n[0] == nx && k.n[1] == ny && k.n[2] == nz && k.h == h && k.delta == delta && k.core == core) {
       k.used = calls_;
       kernel_ = &k;
       return false;
@@ -610,14 +632,17 @@ bool PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
   entry.n[2] = nz;
   entry.h = h;
   entry.delta = delta;
+  entry.core = core;
   entry.used = calls_;
   kernel_ = &entry;
 
-  // Kernel spectra: K_b(d) = dG/dx_b = -d_b h / (4 pi (|d h|^2 + delta^2)^(3/2)) at lattice offset d, laid
-  // out periodically on the doubled grid. Offset -n (index n) is never needed between points of the n-point
-  // grid; zeroing it keeps K exactly odd, so its spectrum is purely imaginary and only that part is stored.
+  // Kernel spectra: K_b(d) = dG/dx_b = -d_b h K(|d h|^2) / (4 pi) at lattice offset d (Rosenhead-Moore:
+  // K = (r^2 + delta^2)^(-3/2)), laid out periodically on the doubled grid. Offset -n (index n) is never
+  // needed between points of the n-point grid; zeroing it keeps K exactly odd, so its spectrum is purely
+  // imaginary and only that part is stored.
   const double scale = 1.0 / (double(nx) * (2 * ny) * (2 * nz));  // the inverse passes are unnormalized
   const double d2 = double(delta) * delta, hh = h;
+  const bool gaussian = core == CoreKind::Gaussian;
   for (int b = 0; b < 3; ++b) {
     // K_b is odd in its own axis and even in the other two.
     const float sy = b == 1 ? -1.0f : 1.0f, sz = b == 2 ? -1.0f : 1.0f;
@@ -626,11 +651,11 @@ bool PoissonSolver::prepare(int nx, int ny, int nz, float h, float delta) {
       for (int ix = 0; ix < 2 * nx; ++ix) {
         const int dx = ix < nx ? ix : ix - 2 * nx;
         const double rx = dx * hh, ry = dy * hh, rz = dz * hh;
-        const double q = rx * rx + ry * ry + rz * rz + d2;
+        const double r2 = rx * rx + ry * ry + rz * rz;
         const double comp = b == 0 ? rx : b == 1 ? ry : rz;
         const bool edge = ix == nx || iy == ny || iz == nz;
-        out[ix] =
-            edge || !(q > 0.0) ? 0.0f : float(-comp / (4.0 * std::numbers::pi * q * std::sqrt(q)) * scale);
+        const double k = gaussian ? gaussianK(r2, double(delta)) : 1.0 / ((r2 + d2) * std::sqrt(r2 + d2));
+        out[ix] = edge || !std::isfinite(k) ? 0.0f : float(-comp * k / (4.0 * std::numbers::pi) * scale);
       }
     });
     entry.k[b].assign(im_[0].begin(), im_[0].end());

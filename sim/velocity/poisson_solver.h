@@ -1,7 +1,8 @@
 // poisson (vortex-in-cell): velocity from vorticity through a grid, with free-space (open) boundaries.
 //
 // Promise: for sources with (roughly) one core radius delta, computeVelocity returns the velocity of the same
-// Rosenhead-Moore-regularized Biot-Savart law as `direct`,
+// regularized Biot-Savart law as `direct` with the same core (options.core, sim/velocity/kernels.h), e.g.
+// for Rosenhead-Moore
 //   u(x) = 1/(4 pi) sum_j (omega_j V_j) x r / (|r|^2 + delta^2)^(3/2),
 // to within about 1e-2 relative RMS at the default settings (m/s; gradient in 1/s, column b = du/dx_b).
 //
@@ -9,8 +10,9 @@
 //  1. Splat strengths s_j = omega_j V_j onto a lattice of spacing h with the M6' kernel (interpolating,
 //     reproduces quartics, 6 points per axis; M4' via setStencil(4)). Gather-style by z-planes, so the sum
 //     at every point runs in a fixed order: results do not depend on the thread count.
-//  2. Convolve with the *analytic gradient of the smoothed Green's function*, dG/dx_b with
-//     G = 1 / (4 pi sqrt(r^2 + delta^2)) (the stream function of one Rosenhead-Moore vorton), by FFT on a
+//  2. Convolve with the *analytic gradient of the smoothed Green's function*, dG/dx_b = -r_b K(r^2) / (4 pi)
+//     with the core's K (Rosenhead-Moore: G = 1 / (4 pi sqrt(r^2 + delta^2)), the stream function of one
+//     vorton; Gaussian: G = erf(r / (sqrt2 delta)) / (4 pi r), that of a Gaussian blob), by FFT on a
 //     domain doubled in every axis, which makes the circular convolution equal the open-boundary one
 //     exactly. u = curl A = sum_b grad_b G x s is formed in Fourier space: 3 forward real FFTs, a pointwise
 //     cross product with the 3 kernel spectra (purely imaginary, the kernels being odd), 3 inverse FFTs.
@@ -129,6 +131,7 @@ class PoissonSolver final : public VelocitySolver {
   struct KernelSpectra {
     int n[3] = {0, 0, 0};
     float h = -1.0f, delta = -1.0f;
+    CoreKind core = CoreKind::RosenheadMoore;
     std::uint64_t used = 0;
     std::vector<float> k[3];
   };

@@ -130,6 +130,28 @@ TEST(PoissonSolver, RingMatchesDirectAtDefaults) {
   EXPECT_LE(eg, 5e-2);
 }
 
+// The grid solve honours the core: with the Gaussian core it matches the direct sum with the Gaussian core
+// as closely as with Rosenhead-Moore, and differs from the other core's direct sum by far more.
+TEST(PoissonSolver, EachCoreMatchesDirectWithThatCore) {
+  const Vortons v = ring();
+  for (const CoreKind core : {CoreKind::RosenheadMoore, CoreKind::Gaussian}) {
+    VelocityOptions o, other;
+    o.core = core;
+    other.core = core == CoreKind::Gaussian ? CoreKind::RosenheadMoore : CoreKind::Gaussian;
+    DirectSolver d;
+    PoissonSolver p;
+    const Field got = solve(p, v, v.position, o);
+    const Field want = solve(d, v, v.position, o), wrong = solve(d, v, v.position, other);
+    const double eu = relativeRms(got.u, want.u), eg = relativeRms(got.g, want.g);
+    const double eOther = relativeRms(got.u, wrong.u);
+    std::printf("ring, %s core: velocity %.3e, gradient %.3e (against the other core's direct sum %.3e)\n",
+                coreNames()[std::size_t(core)].c_str(), eu, eg, eOther);
+    EXPECT_LE(eu, 1e-2);
+    EXPECT_LE(eg, 5e-2);
+    EXPECT_GT(eOther, 5.0 * eu);
+  }
+}
+
 TEST(PoissonSolver, RandomBlobMatchesDirectAtDefaults) {
   const Vortons v = randomBlob(3000);
   DirectSolver d;
