@@ -111,6 +111,30 @@ TEST_F(Cli, SetOverridesAndSeedAreApplied) {
   EXPECT_EQ(summary["seed"].get<int>(), 9);
 }
 
+// The seed drives the randomized emitters: the same seed gives the same run, another seed another one.
+TEST_F(Cli, SeedDrivesTheRandomizedEmitters) {
+  const std::string scene = write("jittered.json", R"({"version": 1,
+    "parameters": {"time.dt": 0.01, "grid.spacing": 0.05},
+    "emitters": [{"type": "density_ball", "center": [0, 0, 0], "radius": 0.2, "spacing": 0.05,
+                  "density_excess": 100, "jitter": 0.4}]})");
+  auto firstStep = [&](int seed, const std::string& name) {
+    const std::string out = (dir_ / name).string();
+    const Result r = eddy("run " + scene + " --steps 1 --frames-every 0 --quiet --seed " +
+                          std::to_string(seed) + " --out " + out);
+    EXPECT_EQ(r.code, 0) << r.output;
+    std::ifstream in(out + "/stats.jsonl");
+    std::string l0, l1;
+    std::getline(in, l0);
+    std::getline(in, l1);
+    const nlohmann::json j = nlohmann::json::parse(l1);
+    return std::vector<double>{j["kinetic_energy"].get<double>(), j["enstrophy"].get<double>(),
+                               j["centroid"][0].get<double>(), j["centroid"][2].get<double>()};
+  };
+  const std::vector<double> a = firstStep(9, "a"), b = firstStep(9, "b"), c = firstStep(10, "c");
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
 TEST_F(Cli, MalformedSceneExits2NamingTheFile) {
   const std::string scene = write("broken.json", "{\n \"version\": 1,\n \"emitters\": [\n");
   const Result r = eddy("run " + scene + " --steps 1 --frames-every 0");
@@ -220,8 +244,18 @@ TEST_F(Cli, SdfOfASphereDensity) {
   ASSERT_EQ(sdf.shape, (std::vector<std::size_t>{32, 32, 32}));
   EXPECT_NEAR(sdf.data[std::size_t(16 + n * (16 + n * 16))], -1.0f, 0.05f);
   EXPECT_NEAR(sdf.data[std::size_t(0)], std::sqrt(3.0f * 16 * 16) * 0.1f - 1.0f, 0.1f);
+  // --inside light (the surface.inside name) and its synonym low: the sphere is a bubble, the sign flips.
+  for (const char* light : {"light", "low"}) {
+    const Result b =
+        eddy("sdf --density " + in + " --threshold 0.5 --out " + out + " --spacing 0.1 --inside " + light);
+    ASSERT_EQ(b.code, 0) << b.output;
+    EXPECT_NEAR(eddy::readNpy(out).data[std::size_t(16 + n * (16 + n * 16))], 1.0f, 0.05f) << light;
+  }
   const Result bad = eddy("sdf --density " + in + " --threshold 0.5 --out " + out + " --strategy nonsense");
   EXPECT_EQ(bad.code, 2) << bad.output;
+  const Result badInside = eddy("sdf --density " + in + " --threshold 0.5 --out " + out + " --inside up");
+  EXPECT_EQ(badInside.code, 2) << badInside.output;
+  EXPECT_NE(badInside.output.find("dense or light"), std::string::npos) << badInside.output;
 }
 
 }  // namespace

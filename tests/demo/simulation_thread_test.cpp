@@ -148,16 +148,33 @@ TEST(SimulationThread, SpeedThrottlesPlayback) {
   std::this_thread::sleep_for(std::chrono::milliseconds(600));
   sim.pause();
   sim.waitIdle();
-  EXPECT_LE(sim.snapshot()->frame->step, 3);
+  const long long throttled = sim.snapshot()->frame->step;
+  EXPECT_GE(throttled, 1);  // it did play
+  EXPECT_LE(throttled, 3);
+  // Unthrottled, the same wall time runs many more steps (each takes milliseconds).
+  sim.setSpeed(1000.0);
+  sim.play();
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  sim.pause();
+  sim.waitIdle();
+  EXPECT_GT(sim.snapshot()->frame->step - throttled, 3 * throttled);
 }
 
 TEST(SimulationThread, DestroysWhilePlaying) {
   auto sim = std::make_unique<SimulationThread>(2);
   sim->load(test::smallScene());
   sim->play();
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  sim.reset();  // joins after the step in flight
-  SUCCEED();
+  auto step = [&] {
+    const auto s = sim->snapshot();
+    return s->frame ? s->frame->step : -1;  // no frame until the load is done
+  };
+  const auto start = std::chrono::steady_clock::now();
+  while (step() < 2 && std::chrono::steady_clock::now() - start < std::chrono::seconds(20))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_GE(step(), 2) << "the simulation did not play";
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.reset();  // stops and joins after the step in flight: a few milliseconds, not a hang
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
 }  // namespace

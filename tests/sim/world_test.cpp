@@ -1,6 +1,9 @@
 // The World's step against physics: invariants of inviscid flow and the direction a heavy drop falls.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
@@ -161,12 +164,32 @@ TEST(World, ParameterEditsTakeEffectOnTheNextStep) {
   EXPECT_NEAR(w.stats().time, 0.002, 1e-9);
 }
 
+// The step is min(time.dt, cfl min(core radius) / max|u|, cfl / max|grad u|) of the velocity at its start,
+// here computed independently by the direct sum; with time.cfl = 0 it is time.dt.
 TEST(World, CflCapsTheStep) {
   World w;
   w.load(ringScene(), 1, std::vector<std::string>{"time.dt=0.5", "time.cfl=0.1"});
+  const Vortons& v = w.vortons();
+  DirectSolver direct;
+  std::vector<glm::vec3> u(v.size());
+  std::vector<glm::mat3> g(v.size());
+  direct.computeVelocity(v, v.position, u, g);
+  double maxU = 0, maxG = 0, minR = 1e30;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    maxU = std::max(maxU, double(glm::length(u[i])));
+    maxG = std::max(maxG, std::sqrt(double(glm::dot(g[i][0], g[i][0]) + glm::dot(g[i][1], g[i][1]) +
+                                           glm::dot(g[i][2], g[i][2]))));
+    minR = std::min(minR, double(v.radius[i]));
+  }
+  const double expected = std::min({0.5, 0.1 * minR / maxU, 0.1 / maxG});
+  ASSERT_LT(expected, 0.05);  // the cap binds
   w.step();
-  EXPECT_LT(w.stats().dt, 0.5);
-  EXPECT_GT(w.stats().dt, 0.0);
+  EXPECT_NEAR(w.stats().dt, expected, 1e-4 * expected);
+
+  World uncapped;
+  uncapped.load(ringScene(), 1, std::vector<std::string>{"time.dt=0.02", "time.cfl=0"});
+  uncapped.step();
+  EXPECT_EQ(uncapped.stats().dt, 0.02);
 }
 
 TEST(World, NonFiniteIsReportedNotPropagated) {
