@@ -527,8 +527,11 @@ void DemoUi::drawPlotsPanel() {
     char overlay[64];
     std::snprintf(overlay, sizeof overlay, "%.4g", v.empty() ? 0.0 : double(v.back()));
     ImGui::TextUnformatted(s.label);
+    // The width in pixels: ImGui 1.86's PlotLines reads only 0 as "item width", and a negative width (the
+    // "fill" of other widgets) as a frame of negative size, drawn as a sliver.
+    const float width = std::max(ImGui::GetContentRegionAvail().x, 40.0f);
     ImGui::PlotLines((std::string("##") + s.label).c_str(), v.data(), int(v.size()), 0, overlay, FLT_MAX,
-                     FLT_MAX, ImVec2(-1.0f, 36.0f));
+                     FLT_MAX, ImVec2(width, 36.0f));
   }
   ImGui::End();
 }

@@ -2,6 +2,7 @@
 // (display size, time step and input set by hand, 1.86's io.MouseDown / io.KeysDown / AddInputCharacter).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <set>
@@ -12,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <imgui.h>
 #include <imgui_impl_opengl3.h>
+#include <imgui_internal.h>
 
 #include "apps/eddy-demo/demo_ui.h"
 #include "apps/eddy-demo/parameter_panel.h"
@@ -241,6 +243,37 @@ TEST_F(PanelsTest, RecordingCapturesEveryNthStepInLockstep) {
                                              "frame_00006.png"}));
   EXPECT_EQ(ui_->recordedFrames(), 4);
   std::filesystem::remove_all(dir);
+}
+
+// The Plots panel draws each series as a curve across the panel: columns of the panel's pixels that hold the
+// plot-line colour span most of its width (a plot drawn as a sliver covers one or two).
+TEST_F(PanelsTest, PlotsDrawTheirCurvesAcrossThePanel) {
+  // The curves in a colour nothing else in the panels has: magenta stays red and blue, never green, when
+  // its anti-aliased edges blend into the frame's dark blue.
+  ImGui::GetStyle().Colors[ImGuiCol_PlotLines] = ImVec4(1.0f, 0.0f, 1.0f, 1.0f);
+  for (int i = 0; i < 30; ++i) {
+    sim_->stepOnce(1);
+    sim_->waitIdle();
+    frame();
+  }
+  frame();
+  const ImGuiWindow* plots = ImGui::FindWindowByName("Plots");
+  ASSERT_NE(plots, nullptr);
+  const int x0 = std::max(0, int(plots->Pos.x)), x1 = std::min(kWidth, int(plots->Pos.x + plots->Size.x));
+  const int y0 = std::max(0, int(plots->Pos.y)), y1 = std::min(kHeight, int(plots->Pos.y + plots->Size.y));
+  ASSERT_GT(x1 - x0, 100);
+  const std::uint8_t* p = gl_->pixels();
+  int columns = 0;
+  for (int x = x0; x < x1; ++x) {
+    bool line = false;
+    for (int y = y0; y < y1 && !line; ++y) {
+      const std::uint8_t* q = p + 4 * (std::size_t(kHeight - 1 - y) * kWidth + x);  // GL rows run bottom up
+      line = q[0] > 120 && q[2] > 120 && q[1] < 90;
+    }
+    columns += line;
+  }
+  std::printf("plots: curve pixels in %d of the panel's %d columns\n", columns, x1 - x0);
+  EXPECT_GT(columns, (x1 - x0) / 2);
 }
 
 TEST_F(PanelsTest, KeysDriveTheSimulation) {
