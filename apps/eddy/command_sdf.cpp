@@ -33,7 +33,8 @@ options:
   --out OUT.npy      where to write the SDF (required)
   --spacing H        cell size in world units, (0, 1e30] (default 1)
   --max-distance D   clamp |sdf| to D world units, (0, inf]; "inf" = unbounded (default inf)
-  --inside low       the liquid is where density is below T (a bubble); default: above T ("high")
+  --inside WHERE     dense: the liquid is where density is above T (default); light: below T (a bubble),
+                     as the surface.inside parameter (high and low are synonyms)
   --strategy NAME    distance fill: STRATEGIES (default feature_transform)
   --block-size B     block edge in points for the fill, [2, 256] (default 16)
   --first-order      plain first-order Godunov fill instead of closest-point propagation

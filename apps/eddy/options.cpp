@@ -95,10 +95,11 @@ SdfOptions parseSdfOptions(const std::vector<std::string>& argv) {
                                    ? std::numeric_limits<float>::infinity()
                                    : float(d);
     } else if (arg == "--inside") {
+      // The names of the surface.inside parameter; high and low are kept as synonyms.
       const std::string v = a.value(arg);
-      if (v != "high" && v != "low")
-        throw InputError(describe("", arg, "'" + excerpt(v) + "' must be high or low"));
-      o.settings.liquidIsDense = v == "high";
+      if (v != "dense" && v != "light" && v != "high" && v != "low")
+        throw InputError(describe("", arg, "'" + excerpt(v) + "' must be dense or light (or high, low)"));
+      o.settings.liquidIsDense = v == "dense" || v == "high";
     } else if (arg == "--strategy") {
       o.settings.strategy = a.value(arg);
       const auto names = LiquidSurface::strategies();
