@@ -24,7 +24,7 @@ void Image::flipVertically() {
 }
 
 void writePng(const std::string& path, const Image& image) {
-  // zlib level 8 (stb's default) spends ~35 ms on a 640x360 frame for 1% of size; 3 is ~2.6x faster.
+  // zlib level 3: stb's default of 8 takes about 2.6x as long for 1 % smaller files.
   // stb keeps the level in a global: set it once, before any writer thread reads it.
   static std::once_flag once;
   std::call_once(once, [] { stbi_write_png_compression_level = 3; });

@@ -1,7 +1,6 @@
 // OffscreenRenderer: headless frames of a FrameView as Images, through OSMesa (llvmpipe) and the Raymarcher.
-// Owns its GL context; use one instance from one thread. Creation pays ~150 ms of shader JIT per pass variant
-// (other views compile on first use); a 640x360 frame of a 128^3 SDF then costs ~30-40 ms of CPU, about 15-20
-// ms of wall time with LP_NUM_THREADS=2 on an idle 2-core machine (docs/benchmarks-render.md).
+// Owns its GL context; use one instance from one thread. Creation compiles the default pass variant's
+// shaders (llvmpipe JIT; other views compile on first use); frame costs are in docs/benchmarks-render.md.
 #pragma once
 
 #include <memory>

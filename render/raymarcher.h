@@ -21,8 +21,8 @@ namespace eddy {
 
 class Raymarcher {
  public:
-  // Compiles the embedded shaders (the default shaded variant now, other views and switches on first use,
-  // ~150 ms each on llvmpipe); throws std::runtime_error with the compiler log if they fail.
+  // Compiles the embedded shaders (the default shaded variant now, other views and switches on first use);
+  // throws std::runtime_error with the compiler log if they fail.
   Raymarcher();
   ~Raymarcher();
   Raymarcher(const Raymarcher&) = delete;
@@ -30,7 +30,7 @@ class Raymarcher {
 
   // Copies frame.sdf into the 3D texture (reallocated only when the grid shape changes) and finds the box
   // around the surface that rays are traced in. A null or empty SDF, hasSurface == false, or no value below
-  // two cells leaves only sky and ground to draw. Cost: one scan and one copy of the grid (~1 ms for 128^3).
+  // two cells leaves only sky and ground to draw. Cost: one scan and one copy of the grid.
   // Also fills a texture of the lattice gradients around the surface (normals) and measures the field's
   // Lipschitz bound there (the step scale). Overlay data is left as it was.
   void uploadSdf(const FrameView& frame);

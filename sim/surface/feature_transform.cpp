@@ -23,11 +23,11 @@ namespace {
 constexpr int kTile = 128;
 // Row pitch of the gathered tile scratch, in elements: one cache line more than the tile, so a column walk
 // (the envelope reads and writes column c of every gathered row) spreads over all L1 sets; at a pitch of
-// 512 bytes it used 8 of 64 (256^3 unbounded, 1 thread: y + z pass 179 -> 159 ms).
+// 512 bytes it used 8 of 64, and the y + z passes ran about 12 % slower.
 constexpr int kPitch = kTile + 16;
 // Band flags are kept per segment of kSeg x-columns of a row (kTile is a multiple): a narrow band touches
-// only the segments near the surface, not whole rows. 32 beat 16 (likely: the window loop's per-position
-// overhead spread over 8 vectors, not 4; 4 h band at 256^3 fill -2 ms) and 8 (+8 ms).
+// only the segments near the surface, not whole rows. 32 measured faster than 16 (likely: the window loop's
+// per-position overhead spread over 8 vectors, not 4) and than 8.
 constexpr int kSeg = 32;
 // Columns whose lower envelopes are built in lockstep (independent dependency chains).
 constexpr int kLanes = 4;

@@ -51,7 +51,8 @@ class FeatureTransform {
   void fill(const Workspace& ws, float maxDistance, float clampCells, float h, float* out);
 
   // Points whose nearest pinned point is within this many cells get the polish (see above). 3.5 left the
-  // issue-2 bound (<= 0.5 h within 5 h) broken on the rounded box at 64^3 (0.59 h); 4.5 and up reach 0.17 h.
+  // accuracy bound (<= 0.5 h within 5 h of the surface) broken on the rounded box at 64^3 (0.59 h); 4.5 and
+  // up reach 0.17 h.
   static constexpr float kPolishRadius = 5.0f;
 
   // Bands whose reach (maxDistance + 2 cells) is at most this many cells take the y and z minima over a

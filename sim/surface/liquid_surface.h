@@ -23,11 +23,11 @@ struct SurfaceSettings {
   float tolerance = 1e-4f;  // sweeping stops when no value changes by more than tolerance * spacing
   int maxIterations = 64;   // cap on rounds of 8 sweeps
   // Name of the fill, see LiquidSurface::strategies(): "feature_transform" (default: an exact Euclidean
-  // feature transform, non-iterative, feature_transform.h) or a fast-sweeping schedule ("wavefront",
-  // "hyperplane", "serial"), the Eikonal reference.
+  // feature transform, non-iterative, feature_transform.h, which ignores tolerance, maxIterations, blockSize
+  // and closestPoint) or a fast-sweeping schedule ("wavefront", "hyperplane", "serial"), the Eikonal
+  // reference.
   std::string strategy = "feature_transform";
-  // that ignores tolerance, maxIterations, blockSize and closestPoint
-  // Added for issue 3 (defaults keep the meaning above):
+  // Fast-sweeping fills only:
   int blockSize = 16;        // edge, in points, of the cubic blocks the fill schedules (2..256); values agree
                              // across block sizes to within the tolerance
   bool closestPoint = true;  // true: carry each point's closest surface point (Euclidean, ~0.01 h); false:
