@@ -105,8 +105,10 @@ void World::declareParameters(ParameterSet& p) {
       "health.check", true,
       "Stop the run (exit 1) when kinetic energy turns negative, exceeds its budget (initial energy "
       "plus buoyancy work) by more than health.energy_growth, or dt falls below time.dt's minimum.");
-  p.declareReal("health.energy_growth", 0.1, 0.0, 1e3, "",
-                "Allowed relative excess of kinetic energy over its budget before the run is stopped.");
+  p.declareReal("health.energy_growth", 0.5, 0.0, 1e3, "",
+                "Allowed relative excess of kinetic energy over its budget before the run is stopped. A "
+                "blow-up exceeds it by orders of magnitude; a coarse buoyant scene's budget closes only to "
+                "10-20 % (the baroclinic source comes from the density grid, the work from the vortons).");
   p.declareReal("health.max_strain_step", 5.0, 0.1, 1e3, "",
                 "Largest dt * max|grad u| a step may take before the run is stopped (the CFL cap keeps it at "
                 "time.cfl).");
@@ -129,7 +131,7 @@ void World::declareParameters(ParameterSet& p) {
                 "Clamp of the signed distance field (a narrow band); 0 means unbounded.");
   p.declareReal("surface.tolerance", 1e-4, 1e-7, 1.0, "cells",
                 "Eikonal convergence tolerance, in cell widths.");
-  p.declareInt("surface.max_iterations", 64, 1, 10000, "", "Cap on rounds of 8 fast sweeps.");
+  p.declareInt("surface.max_iterations", 64, 1, 100000, "", "Cap on rounds of 8 fast sweeps.");
   const auto strategies = LiquidSurface::strategies();
   p.declareChoice(
       "surface.strategy", SurfaceSettings{}.strategy, strategies,
