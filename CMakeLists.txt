@@ -70,10 +70,12 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # Where the CLI and tests find shaders, scenes and reference images when run from the build tree.
 set(EDDY_ASSET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/assets")
 
+include(GNUInstallDirs)
 add_subdirectory(engine)
 add_subdirectory(sim)
 add_subdirectory(render)
 add_subdirectory(apps)
+include(cmake/install.cmake)
 
 if(EDDY_SANITIZE)
   foreach(source ${EDDY_SANITIZE_SKIP})

@@ -9,6 +9,9 @@ add_library(eddy_engine STATIC
   npy.cpp
   scene.cpp
 )
-target_include_directories(eddy_engine PUBLIC ${PROJECT_SOURCE_DIR})
+# Headers are included as "engine/...", "sim/...", "render/...": from the source root in the build, from
+# include/eddy once installed.
+target_include_directories(eddy_engine PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/eddy>)
 eddy_fuzz_coverage(eddy_engine)
 target_link_libraries(eddy_engine PUBLIC TBB::tbb glm::glm nlohmann_json::nlohmann_json PRIVATE PkgConfig::STB)

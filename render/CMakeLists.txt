@@ -10,7 +10,7 @@ add_custom_command(
   COMMENT "Generating glad GL 4.5 core loader"
   VERBATIM)
 add_library(eddy_glad STATIC "${EDDY_GLAD_DIR}/src/gl.c")
-target_include_directories(eddy_glad PUBLIC "${EDDY_GLAD_DIR}/include")
+target_include_directories(eddy_glad PUBLIC $<BUILD_INTERFACE:${EDDY_GLAD_DIR}/include>)
 # Generated code: not ours to keep warnings-clean.
 target_compile_options(eddy_glad PRIVATE -w)
 

@@ -7,6 +7,7 @@ target_link_libraries(eddy_sim PUBLIC eddy_engine eddy_surface)
 # Each stage folder adds its own sources with target_sources(eddy_sim ...).
 add_subdirectory(velocity)
 add_subdirectory(dynamics)
+add_subdirectory(neighbors)
 target_sources(eddy_sim PRIVATE
   vortons.cpp
   emitters.cpp

@@ -28,3 +28,14 @@ if(EDDY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 add_subdirectory(demo)
+
+# The installed package, used from a project of its own (tests/consumer). Not in sanitizer or fuzzing trees:
+# their libraries need the sanitizer runtime at link time, which a plain consumer does not pass.
+if(NOT EDDY_SANITIZE AND NOT EDDY_BUILD_FUZZ)
+  add_test(NAME Consumer.BuildsAgainstTheInstalledPackage
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER} -DCC=${CMAKE_C_COMPILER}
+                   -DGENERATOR=${CMAKE_GENERATOR} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(Consumer.BuildsAgainstTheInstalledPackage
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT "LP_NUM_THREADS=2" PASS_REGULAR_EXPRESSION "consumer: step 10")
+endif()

@@ -1,0 +1,1 @@
+target_sources(eddy_sim PRIVATE cell_list.cpp)
