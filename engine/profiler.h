@@ -11,6 +11,11 @@
 
 namespace eddy {
 
+// Milliseconds of steady-clock time since t0.
+inline double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 class Profiler {
  public:
   class Scope {

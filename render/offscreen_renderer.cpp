@@ -8,15 +8,12 @@
 
 #include "render/osmesa_context.h"
 #include "render/raymarcher.h"
+#include "engine/profiler.h"
 
 namespace eddy {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
 void throwOnGlError(const char* where) {
   if (const GLenum error = glGetError(); error != GL_NO_ERROR)
     throw std::runtime_error(std::string("OffscreenRenderer: GL error 0x") + std::to_string(error) +

@@ -23,6 +23,7 @@
 #include "engine/scene.h"
 #include "render/glfw_context.h"
 #include "render/raymarcher.h"
+#include "engine/profiler.h"
 
 namespace {
 
@@ -99,10 +100,6 @@ OverlayInputs overlayInputs(const eddy::RenderSettings& s) {
           s.slice,       s.sliceAxis,   s.velocityStride, s.slicePosition};
 }
 
-double msSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
 int runDemo(const Options& o) {
   // Set before any GL context exists: llvmpipe reads LP_NUM_THREADS once.
   eddy::cli::applyThreads(o.threads);
@@ -172,7 +169,7 @@ int runDemo(const Options& o) {
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
       for (const auto& c : captures)
         if (c.withPanels) eddy::writePng(c.path, eddy::readFramebuffer(w, h));
-      ui.reportRenderMs(msSince(start));
+      ui.reportRenderMs(eddy::msSince(start));
       window->swapBuffers();
     };
 

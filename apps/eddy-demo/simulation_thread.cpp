@@ -6,15 +6,12 @@
 #include "engine/error.h"
 #include "engine/parallel.h"
 #include "sim/world.h"
+#include "engine/profiler.h"
 
 namespace eddy {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 }  // namespace
 

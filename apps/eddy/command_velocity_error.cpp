@@ -15,6 +15,7 @@
 #include "sim/velocity/direct_solver.h"
 #include "sim/velocity/velocity_solver.h"
 #include "sim/world.h"
+#include "engine/profiler.h"
 
 namespace eddy {
 namespace {
@@ -39,10 +40,6 @@ std::string joined(const std::vector<std::string>& names) {
   std::string s;
   for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
   return s;
-}
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

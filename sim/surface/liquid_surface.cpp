@@ -13,6 +13,7 @@
 #include "sim/surface/surface_identifier.h"
 #include "sim/surface/surface_workspace.h"
 #include "sim/surface/sweep_strategies.h"
+#include "engine/profiler.h"
 
 namespace eddy {
 
@@ -64,10 +65,6 @@ void validate(const UniformGrid<float>& density, const SurfaceSettings& s) {
     throw InputError(describe("", "density", "grid must have >= 1 point per axis"));
   if (g.count() >= std::size_t(1) << 31)
     throw InputError(describe("", "density", "grid must have fewer than 2^31 points"));
-}
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "engine/error.h"
 #include "engine/parallel.h"
+#include "engine/profiler.h"
 
 // The loops marked EDDY_IVDEP carry no dependence through their (not restrict-qualified) pointers; tell
 // the vectorizer so in each compiler's dialect.
@@ -43,10 +44,6 @@ double gaussianK(double r2, double delta) {
   const double g =
       std::erf(rho / std::numbers::sqrt2) - std::sqrt(2.0 / std::numbers::pi) * rho * std::exp(-0.5 * rho2);
   return g / (r2 * r);
-}
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 constexpr int kLanes = 16;  // transforms run on 16 independent lines at once: the inner loops vectorize

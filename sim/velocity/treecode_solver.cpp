@@ -13,15 +13,12 @@
 
 #include "engine/parallel.h"
 #include "sim/velocity/multipole.h"
+#include "engine/profiler.h"
 
 namespace eddy {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 constexpr int P = TreecodeSolver::kOrder;
 constexpr int kMortonBits = 21;  // per axis: 63-bit keys
 // A source cell with at most this many vortons is summed directly against a target leaf even when it is far
