@@ -7,6 +7,7 @@
 
 #include "engine/error.h"
 #include "engine/parallel.h"
+#include "engine/registry.h"
 
 namespace eddy::surface {
 
@@ -122,17 +123,24 @@ class HyperplaneStrategy final : public SweepStrategy {
 
 }  // namespace
 
+namespace {
+
+const Registry<SweepStrategy>& schedules() {
+  static const Registry<SweepStrategy> table(
+      "strategy", {{"wavefront", [] { return std::make_unique<WavefrontStrategy>(); }},
+                   {"hyperplane", [] { return std::make_unique<HyperplaneStrategy>(); }},
+                   {"serial", [] { return std::make_unique<SerialStrategy>(); }}});
+  return table;
+}
+
+}  // namespace
+
 std::vector<std::string> strategyNames() {
-  return {"wavefront", "hyperplane", "serial"};
+  return schedules().names();
 }
 
 std::unique_ptr<SweepStrategy> makeStrategy(const std::string& name) {
-  if (name == "wavefront") return std::make_unique<WavefrontStrategy>();
-  if (name == "hyperplane") return std::make_unique<HyperplaneStrategy>();
-  if (name == "serial") return std::make_unique<SerialStrategy>();
-  std::string known;
-  for (const auto& s : strategyNames()) known += (known.empty() ? "" : ", ") + s;
-  throw InputError(describe("", "strategy", "unknown strategy '" + name + "'; known: " + known));
+  return schedules().make(name);
 }
 
 }  // namespace eddy::surface
