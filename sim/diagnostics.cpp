@@ -13,7 +13,7 @@ namespace {
 
 // Accumulate in double: sums over 10^4..10^6 vortons lose digits in float.
 struct Sums {
-  std::array<double, 3> omega{}, impulse{}, angular{}, weighted{}, plain{};
+  std::array<double, 3> omega{}, impulse{}, angular{}, weighted{}, plain{}, lamb{};
   double energy = 0, enstrophy = 0, maxOmega = 0, weight = 0, mass = 0;
 };
 
@@ -42,7 +42,11 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
           add3(p.omega, wv);
           add3(p.impulse, 0.5 * xw);
           add3(p.angular, glm::cross(x, xw) / 3.0);
-          if (i < velocity.size()) p.energy += glm::dot(glm::dvec3(velocity[i]), xw);
+          if (i < velocity.size()) {
+            const glm::dvec3 u(velocity[i]);
+            p.energy += glm::dot(u, xw);
+            add3(p.lamb, glm::cross(wv, u));
+          }
           const double w2 = glm::dot(w, w);
           p.enstrophy += w2 * vol;
           const double wm = std::sqrt(w2);
@@ -61,6 +65,7 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
           a.angular[k] += b.angular[k];
           a.weighted[k] += b.weighted[k];
           a.plain[k] += b.plain[k];
+          a.lamb[k] += b.lamb[k];
         }
         a.energy += b.energy;
         a.enstrophy += b.enstrophy;
@@ -74,7 +79,14 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
   d.totalVorticity = toVec(s.omega, 1.0);
   d.linearImpulse = toVec(s.impulse, 1.0);
   d.angularImpulse = toVec(s.angular, 1.0);
-  d.kineticEnergy = double(ambientDensity) * s.energy;
+  // E = rho0 sum u . ((x - c) x omega) V about the vorticity centroid c: the same as about the origin for a
+  // closed solenoidal field (sum omega x u V = 0), and free of the origin's lever arm for one that is not
+  // quite (a ring cut by kill_outside, far from the origin), whose estimate would otherwise swing by
+  // |c| |sum omega x u V|.
+  glm::dvec3 c(0.0);
+  if (s.weight > 0) c = glm::dvec3(s.weighted[0], s.weighted[1], s.weighted[2]) / s.weight;
+  d.kineticEnergy =
+      double(ambientDensity) * (s.energy - glm::dot(c, glm::dvec3(s.lamb[0], s.lamb[1], s.lamb[2])));
   d.enstrophy = s.enstrophy;
   d.maxVorticity = s.maxOmega;
   if (s.weight > 0) {

@@ -14,7 +14,7 @@ struct Diagnostics {
   glm::vec3 totalVorticity{0.0f};  // sum omega V                      (m^3/s)
   glm::vec3 linearImpulse{0.0f};   // 1/2 sum x x omega V              (m^4/s)
   glm::vec3 angularImpulse{0.0f};  // 1/3 sum x x (x x omega) V        (m^5/s)
-  double kineticEnergy = 0.0;      // rho0 sum u . (x x omega) V       (J), exact for unbounded flow
+  double kineticEnergy = 0.0;      // rho0 sum u . ((x - centroid) x omega) V (J), exact for unbounded flow
   double enstrophy = 0.0;          // sum |omega|^2 V                  (m^3/s^2)
   double maxVorticity = 0.0;       // max |omega|                      (1/s)
   glm::vec3 centroid{0.0f};        // sum |omega| V x / sum |omega| V; the mean position when omega = 0

@@ -28,8 +28,9 @@ void checkHealth(const HealthInput& in, const HealthSettings& s) {
   if (!s.enabled) return;
   const double budget = in.initialEnergy + std::max(0.0, in.buoyancyWork);
   // Round-off floor: a field that starts at rest has E ~ 0 and W ~ 0 for the first steps.
-  const double scale = std::max({std::abs(in.initialEnergy), std::abs(in.buoyancyWork), 1e-12});
-  if (in.kineticEnergy < -1e-3 * scale) {
+  const double scale =
+      std::max({std::abs(in.initialEnergy), std::abs(in.buoyancyWork), in.peakEnergy, 1e-12});
+  if (in.kineticEnergy < -1e-2 * scale) {
     fail(in, "kinetic_energy = " + fmt(in.kineticEnergy) + " J is negative (budget " + fmt(budget) + " J)");
   }
   if (!s.energyInjected && in.kineticEnergy > (1.0 + s.energyGrowth) * budget + 1e-3 * scale) {

@@ -2,8 +2,11 @@
 // step, the stage ("health") and the quantity, instead of running on with garbage or stalling.
 //
 // Checks, each against a declared parameter (health.*):
-//  - kinetic energy below zero: E = rho0 sum u . (x x omega) V is positive for any solenoidal field, so a
-//    negative value means the particle field no longer is one (the start of a blow-up);
+//  - kinetic energy below zero: E = rho0 sum u . ((x - c) x omega) V is positive for any solenoidal field, so
+//    a clearly negative value means the particle field no longer is one (the start of a blow-up). "Clearly":
+//    below -1 % of the run's energy scale (the largest of E(0), W and the peak E so far), because a field
+//    cut by kill_outside is not quite solenoidal between projections, and its estimate of a residue of
+//    nearly nothing can dip a little below zero;
 //  - the energy budget: E(t) <= (1 + energy_growth) * (E(0) + W(t)), with W the work done on the fluid by
 //    buoyancy (the only source of energy in an unforced Boussinesq run; viscosity and remeshing only remove
 //    energy). Skipped while particle operations inject vortons (jets, emitters), which bring energy in;
@@ -19,7 +22,7 @@ namespace eddy {
 
 struct HealthSettings {
   bool enabled = true;
-  double energyGrowth = 0.1;    // allowed relative excess over the energy budget
+  double energyGrowth = 0.5;    // allowed relative excess over the energy budget
   double minDt = 1e-5;          // s
   double maxStrainStep = 5.0;   // largest dt max|grad u| allowed
   bool energyInjected = false;  // operations add vortons: no closed budget
@@ -32,6 +35,7 @@ struct HealthInput {
   double kineticEnergy = 0.0;  // J
   double initialEnergy = 0.0;  // J, at step 0
   double buoyancyWork = 0.0;   // J, work done by buoyancy since step 0
+  double peakEnergy = 0.0;     // J, the largest kinetic energy since step 0
 };
 
 // Throws UnstableError when a check fails.

@@ -238,6 +238,7 @@ void World::rebuildState() {
   computeVelocity(s, vortons_);
   updateDiagnostics(s);
   initialEnergy_ = stats_.diagnostics.kineticEnergy;
+  peakEnergy_ = initialEnergy_;
   stats_.buoyancyWork = 0.0;
   buoyancyPower_ = buoyancyPower(s);
 }
@@ -607,6 +608,8 @@ void World::step() {
     h.kineticEnergy = stats_.diagnostics.kineticEnergy;
     h.initialEnergy = initialEnergy_;
     h.buoyancyWork = stats_.buoyancyWork;
+    peakEnergy_ = std::max(peakEnergy_, h.kineticEnergy);
+    h.peakEnergy = peakEnergy_;
     checkHealth(h, s.health);
   }
 }

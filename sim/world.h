@@ -118,7 +118,7 @@ class World {
   nlohmann::json opsJson_;
   std::string opsFile_;
   bool opsInjectEnergy_ = false;
-  double initialEnergy_ = 0.0, buoyancyPower_ = 0.0;
+  double initialEnergy_ = 0.0, peakEnergy_ = 0.0, buoyancyPower_ = 0.0;
   std::uint64_t seed_ = 1;
   std::vector<glm::vec3> velocity_, velocityMid_;
   std::vector<glm::mat3> gradient_, gradientMid_;
