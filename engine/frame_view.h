@@ -26,6 +26,12 @@ struct FrameView {
   std::span<const glm::vec3> vortonPositions;
   std::span<const float> vortonVorticity;  // |omega| per vorton
   std::span<const glm::vec3> tracerPositions;
+  // Volume fields splatted in the same pass as the density, on the density grid's lattice; null when the
+  // scene carries none (no heat, smoke or combustion). Temperature is above fluid.ambient_temperature.
+  const UniformGrid<float>* temperature = nullptr;  // K above ambient
+  const UniformGrid<float>* smoke = nullptr;        // soot concentration (kg/m^3)
+  const UniformGrid<float>* flame = nullptr;        // reaction heat release rate per volume, W/m^3
+  float ambientTemperature = 293.15f;               // K, absolute temperature of the ambient fluid
   // Velocity on a lattice (for the velocity-arrow debug overlay); null when the solver keeps none.
   const UniformGrid<glm::vec3>* velocity = nullptr;
   std::int64_t step = 0;
