@@ -21,3 +21,4 @@ target_sources(eddy_sim PRIVATE
   particle_ops.cpp
 )
 add_subdirectory(stages)
+add_subdirectory(thermo)

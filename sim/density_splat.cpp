@@ -139,18 +139,30 @@ GridGeometry fixedGrid(glm::vec3 min, glm::vec3 max, const GridFit& fit) {
 }
 
 void DensitySplatter::splat(const Vortons& v, float kernelScale, UniformGrid<float>& grid) {
-  grid.fill(0.0f);
+  const SplatField density{v.densityExcess.data(), nullptr, &grid};
+  splat(v, kernelScale, std::span<const SplatField>(&density, 1));
+}
+
+void DensitySplatter::splat(const Vortons& v, float kernelScale, std::span<const SplatField> fields) {
+  if (fields.empty()) return;
+  UniformGrid<float>& first = *fields[0].grid;
+  for (const SplatField& f : fields) {
+    if (!(f.grid->geometry() == first.geometry())) f.grid->reshape(first.geometry());
+    f.grid->fill(0.0f);
+  }
   const std::size_t n = v.size();
-  if (n == 0 || grid.empty()) return;
-  const GridGeometry& g = grid.geometry();
+  const std::size_t nf = fields.size();
+  if (n == 0 || first.empty()) return;
+  const GridGeometry& g = first.geometry();
   const int nx = g.shape.nx, ny = g.shape.ny, nz = g.shape.nz;
   const float invH = 1.0f / g.spacing;
   const float cellVolume = g.spacing * g.spacing * g.spacing;
 
-  // Per vorton: z range and the normalization 1 / (sum of weights inside the grid), which factorizes.
+  // Per vorton: z range and, per field, its content over the sum of its weights inside the grid (the
+  // weights factorize), so each field's total on the grid is the vortons' total content.
   kLo_.resize(n);
   kHi_.resize(n);
-  norm_.resize(n);
+  norm_.resize(n * nf);
   parallel::forEach(
       0, n,
       [&](std::size_t j) {
@@ -170,7 +182,10 @@ void DensitySplatter::splat(const Vortons& v, float kernelScale, UniformGrid<flo
           }
         }
         const float total = sums[0] * sums[1] * sums[2];
-        norm_[j] = total > 0.0f ? v.densityExcess[j] * v.volume[j] / (total * cellVolume) : 0.0f;
+        for (std::size_t f = 0; f < nf; ++f) {
+          const float value = fields[f].f32 ? fields[f].f32[j] : float(fields[f].f64[j]);
+          norm_[j * nf + f] = total > 0.0f ? value * v.volume[j] / (total * cellVolume) : 0.0f;
+        }
       },
       1024);
 
@@ -188,24 +203,34 @@ void DensitySplatter::splat(const Vortons& v, float kernelScale, UniformGrid<flo
 
   parallel::forEach(0, std::size_t(nz), [&](std::size_t kk) {
     const int k = int(kk);
-    float wx[64], wy[64];
+    float wx[64], by[64], wy[64];
     const int first = std::max(0, k - maxSpan);
     for (int start = first; start <= k; ++start) {
       for (std::uint32_t o = planeStart_[std::size_t(start)]; o < planeStart_[std::size_t(start) + 1]; ++o) {
         const std::uint32_t j = order_[o];
-        if (kHi_[j] < k || norm_[j] == 0.0f) continue;
+        if (kHi_[j] < k) continue;
+        const float* norms = &norm_[std::size_t(j) * nf];
+        bool any = false;
+        for (std::size_t f = 0; f < nf; ++f) any = any || norms[f] != 0.0f;
+        if (!any) continue;
         const glm::vec3 q0 = g.toLattice(v.position[j]);
         const glm::vec3 q(clampQ(q0.x, nx), clampQ(q0.y, ny), clampQ(q0.z, nz));
         const float r = cellRadius(kernelScale * v.radius[j] * invH);
-        const float wz = bspline((float(k) - q.z) / r) * norm_[j];
-        if (wz == 0.0f) continue;
+        const float bz = bspline((float(k) - q.z) / r);
+        if (bz == 0.0f) continue;
         const AxisSpan sx = span(q.x, r, nx), sy = span(q.y, r, ny);
         const int cx = std::min(sx.hi - sx.lo + 1, 64), cy = std::min(sy.hi - sy.lo + 1, 64);
         for (int a = 0; a < cx; ++a) wx[a] = bspline((float(sx.lo + a) - q.x) / r);
-        for (int b = 0; b < cy; ++b) wy[b] = bspline((float(sy.lo + b) - q.y) / r) * wz;
-        for (int b = 0; b < cy; ++b) {
-          float* row = &grid.at(sx.lo, sy.lo + b, k);
-          for (int a = 0; a < cx; ++a) row[a] += wx[a] * wy[b];
+        for (int b = 0; b < cy; ++b) by[b] = bspline((float(sy.lo + b) - q.y) / r);
+        for (std::size_t f = 0; f < nf; ++f) {
+          const float wz = bz * norms[f];
+          if (wz == 0.0f) continue;
+          for (int b = 0; b < cy; ++b) wy[b] = by[b] * wz;
+          UniformGrid<float>& grid = *fields[f].grid;
+          for (int b = 0; b < cy; ++b) {
+            float* row = &grid.at(sx.lo, sy.lo + b, k);
+            for (int a = 0; a < cx; ++a) row[a] += wx[a] * wy[b];
+          }
         }
       }
     }

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "engine/uniform_grid.h"
 #include "sim/vortons.h"
@@ -31,10 +32,20 @@ GridGeometry fitGrid(const Vortons& v, float kernelScale, const GridFit& fit);
 // The fixed grid from min to max (grid.mode = fixed), checked the same way.
 GridGeometry fixedGrid(glm::vec3 min, glm::vec3 max, const GridFit& fit);
 
+// One per-vorton field to splat (exactly one of f32, f64 set, indexed like the vortons) and its grid.
+struct SplatField {
+  const float* f32 = nullptr;
+  const double* f64 = nullptr;
+  UniformGrid<float>* grid = nullptr;
+};
+
 class DensitySplatter {
  public:
   // Overwrites `grid` (keeping its geometry) with the splatted density excess, kg/m^3.
   void splat(const Vortons& v, float kernelScale, UniformGrid<float>& grid);
+  // Several fields in one pass over the vortons (the kernel weights are computed once per vorton and
+  // plane): every grid takes the first one's geometry and gets its field's content, as above.
+  void splat(const Vortons& v, float kernelScale, std::span<const SplatField> fields);
 
  private:
   std::vector<std::uint32_t> order_, planeStart_;

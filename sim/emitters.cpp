@@ -87,17 +87,28 @@ void emit(const DensityBall& ball, Vortons& out, std::uint64_t seed) {
   // Lattice points within half a spacing of the sphere get the fraction of their cell that lies inside
   // (a linear ramp across the cell) as their volume, so the splatted density's iso-surface is the smooth
   // sphere rather than the staircase of whole lattice cells.
-  const int n = int(std::ceil(ball.radius / h + 0.5));
+  // With a halo, the cells around the ball get ambient vortons too (full cells, the ball's fields times the
+  // cell's inside fraction): vorticity can only be made where there are vortons, and the baroclinic source
+  // (grad rho x g) lies on both sides of the splatted interface.
+  const double outer = ball.radius + ball.halo * h;
+  const int n = int(std::ceil(outer / h + 0.5));
   for (int k = -n; k <= n; ++k) {
     for (int j = -n; j <= n; ++j) {
       for (int i = -n; i <= n; ++i) {
         const glm::vec3 lattice = float(h) * glm::vec3(float(i), float(j), float(k));
-        const double fraction = std::clamp(0.5 + (ball.radius - glm::length(lattice)) / h, 0.0, 1.0);
-        if (fraction <= 0.0) continue;
+        const double r = glm::length(lattice);
+        const double fraction = std::clamp(0.5 + (ball.radius - r) / h, 0.0, 1.0);
+        if (ball.halo > 0.0 ? r > outer : fraction <= 0.0) continue;
         const glm::vec3 jit = ball.jitter > 0.0f ? float(h) * glm::vec3(offset(rng), offset(rng), offset(rng))
                                                  : glm::vec3(0.0f);
-        out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(fraction * h * h * h),
-                ball.densityExcess);
+        // Without a halo, the rim cells carry the ball's values in their inside fraction of volume.
+        const double volume = ball.halo > 0.0 ? h * h * h : fraction * h * h * h;
+        const double f = ball.halo > 0.0 ? fraction : 1.0;
+        out.add(ball.center + lattice + jit, glm::vec3(0.0f), float(h), float(volume),
+                float(f * ball.densityExcess));
+        out.temperature.back() = f * ball.temperature;
+        out.fuel.back() = f * ball.fuel;
+        out.smoke.back() = f * ball.smoke;
       }
     }
   }
@@ -111,7 +122,7 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
   for (std::size_t n = 0; n < emitters.size(); ++n) {
     const std::string prefix = "emitters[" + std::to_string(n) + "]";
     FieldReader r(emitters[n], file, prefix);
-    const std::string type = r.text("type", {"vortex_ring", "density_ball"});
+    const std::string type = r.text("type", {"vortex_ring", "density_ball", "thermal", "explosion"});
     if (type == "vortex_ring") {
       VortexRing v;
       v.center = r.vec3("center", -1e3, 1e3, std::nullopt, "m");
@@ -136,10 +147,19 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
       checkBudget(before, double(out.size() - before), budget, file, prefix + ".vortons");
       maxExcess = std::max(maxExcess, std::abs(v.densityExcess));
     } else {
+      // density_ball, thermal (a hot ball) and explosion (a ball of fuel, hot enough to ignite at once) are
+      // one lattice ball; each requires the field that makes it what it is.
       DensityBall b;
       b.center = r.vec3("center", -1e3, 1e3, std::nullopt, "m");
       b.radius = float(r.number("radius", 1e-4, 1e3, std::nullopt, "m"));
-      b.densityExcess = float(r.number("density_excess", -1e4, 1e4, std::nullopt, "kg/m^3"));
+      const bool ball = type == "density_ball", thermal = type == "thermal", explosion = type == "explosion";
+      b.densityExcess =
+          float(r.number("density_excess", -1e4, 1e4, ball ? std::optional<double>() : 0.0, "kg/m^3"));
+      b.temperature = r.number("temperature", thermal ? 1e-3 : 0.0, 1e4,
+                               thermal || explosion ? std::optional<double>() : 0.0, "K");
+      b.fuel = r.number("fuel", explosion ? 1e-6 : 0.0, 1.0, explosion ? std::optional<double>() : 0.0);
+      b.smoke = r.number("smoke", 0.0, 1e3, 0.0, "kg/m^3");
+      b.halo = r.number("halo", 0.0, 16.0, ball ? 0.0 : 3.0, "spacings");
       b.spacing = float(r.number("spacing", 1e-5, 1e3, std::nullopt, "m"));
       b.jitter = float(r.number("jitter", 0.0, 0.5, 0.0));
       r.finish();

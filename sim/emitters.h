@@ -5,9 +5,16 @@
 //   A ring of Gaussian core, omega(s) = Gamma / (pi a^2) exp(-s^2 / a^2) at distance s from the core line,
 //   sampled on a square lattice over each cross-section disc s <= 2a, normalized so the cross-section's
 //   circulation is exactly Gamma; the ring travels along +axis (right-hand rule).
-// density_ball {center, radius, density_excess, spacing, jitter}
+// density_ball {center, radius, density_excess, spacing, jitter, temperature, fuel, smoke}
 //   Vortons on a cubic lattice of the given spacing inside the ball, carrying density, no vorticity;
-//   `jitter` (fraction of spacing) displaces each one by a seeded random offset.
+//   `jitter` (fraction of spacing) displaces each one by a seeded random offset. Temperature (K above
+//   ambient), fuel (mass fraction) and smoke (kg/m^3) default to 0. `halo` (in spacings) adds ambient
+//   vortons in a shell around the ball, where the baroclinic source outside the interface acts.
+// thermal {same keys; temperature required, density_excess 0, halo 3}: a puff of hot fluid released from
+//   rest.
+// explosion {same keys; fuel required, halo 3}: a ball of fuel, ignited at once when its temperature puts it
+// above
+//   combustion.ignition_temperature.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +44,10 @@ struct DensityBall {
   float densityExcess = 1.0f;
   float spacing = 0.025f;
   float jitter = 0.0f;  // random offset of each vorton, as a fraction of spacing (breaks lattice symmetry)
+  double temperature = 0.0;  // K above ambient
+  double fuel = 0.0;         // fuel mass fraction
+  double smoke = 0.0;        // kg/m^3
+  double halo = 0.0;         // ambient vortons this many spacings beyond the radius
 };
 
 void emit(const VortexRing& ring, Vortons& out);

@@ -58,8 +58,28 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
     FieldReader r(operations[n], file, prefix);
     Op op;
     op.rng.seed(seed * 1000003u + n);
-    const std::string type = r.text("type", {"emit", "kill_age", "kill_outside", "wind", "jet"});
-    if (type == "emit") {
+    const std::string type =
+        r.text("type", {"emit", "kill_age", "kill_outside", "wind", "jet", "heat_source", "burner"});
+    if (type == "heat_source" || type == "burner") {
+      // Hot (heat_source) or fuel-laden (burner) parcels of fluid from a disc; without vorticity of their
+      // own, they rise by the buoyancy the thermal stages give them.
+      const bool burner = type == "burner";
+      op.kind = Kind::Emit;
+      op.target = ParticleTarget::Vortons;
+      op.shape = Shape::Disc;
+      op.rate = r.number("rate", 0.0, kMaxRate, std::nullopt, "1/s");
+      op.center = r.vec3("center", -1e4, 1e4, std::nullopt, "m");
+      op.radius = float(r.number("radius", 1e-4, 1e4, std::nullopt, "m"));
+      const glm::vec3 axis = r.vec3("axis", -1.0, 1.0, glm::vec3(0, 1, 0));
+      if (glm::length(axis) < 1e-6f) throw InputError(describe(file, prefix + ".axis", "must not be zero"));
+      op.axis = glm::normalize(axis);
+      op.core = float(r.number("core_radius", 1e-5, 1e3, std::nullopt, "m"));
+      op.temperature = float(
+          r.number("temperature", burner ? 0.0 : 1e-3, 1e4, burner ? 0.0 : std::optional<double>(), "K"));
+      op.fuel = float(r.number("fuel", burner ? 1e-6 : 0.0, 1.0, burner ? std::optional<double>() : 0.0));
+      op.smoke = float(r.number("smoke", 0.0, 1e3, 0.0, "kg/m^3"));
+      op.temperatureSpread = float(r.number("temperature_spread", 0.0, 1e4, 0.0, "K"));
+    } else if (type == "emit") {
       op.kind = Kind::Emit;
       op.target = readTarget(r);
       op.rate = r.number("rate", 0.0, kMaxRate, 0.0, "1/s");
@@ -79,6 +99,7 @@ void ParticleOps::load(const nlohmann::json& operations, const std::string& file
         op.core = float(tr.number("core_radius", 1e-5, 1e3, 0.05, "m"));
         op.temperature = float(tr.number("temperature", -1e4, 1e4, 0.0, "K"));
         op.fuel = float(tr.number("fuel", 0.0, 1.0, 0.0));
+        op.smoke = float(tr.number("smoke", 0.0, 1e3, 0.0, "kg/m^3"));
         tr.finish();
       }
       if (const nlohmann::json* s = r.raw("spread")) {
@@ -194,6 +215,7 @@ void ParticleOps::emit(Op& op, std::size_t n, Vortons& v, Tracers& t) {
     v.add(x, w, core, core * core * core, spread(op.rng, op.density, op.densitySpread));
     v.temperature.back() = spread(op.rng, op.temperature, op.temperatureSpread);
     v.fuel.back() = std::clamp(spread(op.rng, op.fuel, op.fuelSpread), 0.0f, 1.0f);
+    v.smoke.back() = op.smoke;
   }
 }
 
@@ -214,6 +236,12 @@ void ParticleOps::emitJetRing(Op& op, Vortons& v) {
     v.add(op.center + op.radius * radial + 0.5f * op.core * op.axis, omega * tangent, op.core, volume,
           op.density);
   }
+}
+
+bool ParticleOps::emitsVortons() const {
+  for (const Op& op : ops_)
+    if (op.kind == Kind::Jet || (op.kind == Kind::Emit && op.target == ParticleTarget::Vortons)) return true;
+  return false;
 }
 
 void ParticleOps::emitInitial(Vortons& v, Tracers& t) {

@@ -3,7 +3,14 @@
 //   {"type": "emit", "target": "tracers"|"vortons", "rate": particles/s, "count": emitted once at load,
 //    "shape": "sphere"|"box"|"disc", "center": [..], "radius": m (sphere, disc), "size": [..] (box edge
 //    lengths), "axis": [..] (disc normal), "template": {"vorticity": [..], "density_excess": ..,
-//    "core_radius": .., "temperature": .., "fuel": ..}, "spread": {same keys: uniform +- spread per field}}
+//    "core_radius": .., "temperature": .., "fuel": .., "smoke": ..}, "spread": {same keys but smoke: uniform
+//    +- spread per field}}
+//   {"type": "heat_source", "center": [..], "radius": m, "axis": [..], "rate": vortons/s, "core_radius": m,
+//    "temperature": K above ambient, "temperature_spread": K, "smoke": kg/m^3}
+//      hot parcels of fluid emitted from a disc (a hot plate, a plume's source): vortons without vorticity,
+//      which the thermal buoyancy lifts
+//   {"type": "burner", same keys, with "fuel": mass fraction (required) and "temperature" (default 0)}
+//      fuel-laden parcels from a disc: a flame when they are (or are heated) above the ignition temperature
 //   {"type": "kill_age", "target": ..., "max_age": s}         removes particles older than max_age
 //   {"type": "kill_outside", "target": ..., "min": [..], "max": [..], "fade_width": m, "fade_rate": 1/s}
 //      removes particles outside the box (a scene's domain: what leaves it is gone). With fade_width > 0
@@ -44,6 +51,8 @@ class ParticleOps {
   bool empty() const { return ops_.empty(); }
   std::size_t size() const { return ops_.size(); }
 
+  // Whether some operation adds vortons (then energy enters the flow and no energy budget closes).
+  bool emitsVortons() const;
   // One-shot emission ("count") at load time.
   void emitInitial(Vortons& v, Tracers& t);
   // The summed wind velocity for a target (m/s).
@@ -71,7 +80,7 @@ class ParticleOps {
     // emit template and spread
     glm::vec3 vorticity{0.0f}, vorticitySpread{0.0f};
     float density = 0.0f, densitySpread = 0.0f, core = 0.05f, coreSpread = 0.0f;
-    float temperature = 0.0f, temperatureSpread = 0.0f, fuel = 0.0f, fuelSpread = 0.0f;
+    float temperature = 0.0f, temperatureSpread = 0.0f, fuel = 0.0f, fuelSpread = 0.0f, smoke = 0.0f;
     // jet
     float speed = 0.0f;
     std::size_t ringVortons = 0;  // jet: vortons per shed ring

@@ -18,4 +18,14 @@ void checkFinite(std::span<const glm::vec3> values, const char* stage, std::int6
   }
 }
 
+void checkFinite(std::span<const double> values, const char* stage, std::int64_t step) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      throw NonFiniteError("simulation went non-finite in stage '" + std::string(stage) + "' at step " +
+                           std::to_string(step) + " (vorton " + std::to_string(i) +
+                           "); try a smaller time.dt or time.cfl");
+    }
+  }
+}
+
 }  // namespace eddy

@@ -21,9 +21,19 @@
 #include "engine/uniform_grid.h"
 #include "sim/diagnostics.h"
 #include "sim/surface/liquid_surface.h"
+#include "sim/thermo/thermo.h"
 #include "sim/vortons.h"
 
 namespace eddy {
+
+// What the heat stage measured in the step (J, kg) and since step 0, and the thermal fields' totals after it.
+struct ThermoStepStats {
+  double heatReleased = 0.0, fuelBurned = 0.0, heatLost = 0.0;  // this step
+  double totalHeatReleased = 0.0, totalFuelBurned = 0.0;        // since step 0
+  std::size_t burning = 0;                                      // vortons that reacted this step
+  double maxExpansionSpeed = 0.0;                               // m/s, the largest expansion push
+  ThermoTotals totals;
+};
 
 struct StepStats {
   std::int64_t step = 0;
@@ -37,6 +47,7 @@ struct StepStats {
   // ||div omega|| / (||omega|| / h) on the remesh lattice before and after the last projection.
   double divergenceBefore = 0.0, divergenceAfter = 0.0;
   double buoyancyWork = 0.0;  // J, work done by buoyancy on the fluid since step 0 (trapezoidal in time)
+  ThermoStepStats thermo;
 };
 
 // Everything the stages share. Each stage's header says which members it reads and writes.
@@ -46,7 +57,15 @@ struct SimState {
   std::vector<glm::vec3> velocity;  // u at the vortons' positions (m/s), kept current by the velocity stage
   std::vector<glm::mat3> gradient;  // grad u there (1/s), column b = du/dx_b
   UniformGrid<float> density;       // splatted density excess (kg/m^3)
-  UniformGrid<float> sdf;           // signed distance to the liquid surface (m)
+  // Per vorton: density excess with the equation of state and soot (kg/m^3); empty when no vorton carries
+  // heat or soot, and then the density excess is the buoyant one.
+  std::vector<float> buoyantExcess;
+  // Splatted with the density, on its lattice, when some vorton carries heat or soot (else empty):
+  UniformGrid<float> buoyancy;            // buoyantExcess (kg/m^3): the baroclinic term's density
+  UniformGrid<float> temperature;         // K above ambient
+  UniformGrid<float> smoke;               // kg/m^3
+  UniformGrid<float> flame;               // W/m^3
+  UniformGrid<float> sdf;                 // signed distance to the liquid surface (m)
   UniformGrid<glm::vec3> velocityGrid;    // the tracers' velocity grid (tracers.velocity = grid), else empty
   std::vector<float> vorticityMagnitude;  // |omega| per vorton, for the renderer's overlay
   StepStats stats;
@@ -71,5 +90,6 @@ class Stage {
 
 // Throws NonFiniteError naming `stage` and `step` when a value is NaN or infinite.
 void checkFinite(std::span<const glm::vec3> values, const char* stage, std::int64_t step);
+void checkFinite(std::span<const double> values, const char* stage, std::int64_t step);
 
 }  // namespace eddy

@@ -10,6 +10,8 @@ void Vortons::reserve(std::size_t n) {
   densityExcess.reserve(n);
   temperature.reserve(n);
   fuel.reserve(n);
+  smoke.reserve(n);
+  flame.reserve(n);
   age.reserve(n);
 }
 
@@ -21,6 +23,8 @@ void Vortons::clear() {
   densityExcess.clear();
   temperature.clear();
   fuel.clear();
+  smoke.clear();
+  flame.clear();
   age.clear();
 }
 
@@ -30,8 +34,10 @@ void Vortons::add(const glm::vec3& x, const glm::vec3& omega, float r, float v, 
   radius.push_back(r);
   volume.push_back(v);
   densityExcess.push_back(rho);
-  temperature.push_back(0.0f);
-  fuel.push_back(0.0f);
+  temperature.push_back(0.0);
+  fuel.push_back(0.0);
+  smoke.push_back(0.0);
+  flame.push_back(0.0f);
   age.push_back(0.0f);
 }
 
@@ -54,6 +60,8 @@ void removeFlagged(Vortons& v, const std::vector<char>& flag) {
   compact(v.densityExcess, flag);
   compact(v.temperature, flag);
   compact(v.fuel, flag);
+  compact(v.smoke, flag);
+  compact(v.flame, flag);
   compact(v.age, flag);
 }
 

@@ -1,7 +1,8 @@
 // Vortons: particles carrying vorticity and scalars, stored as structure-of-arrays so hot loops stream one
 // field at a time. A vorton j stands for a blob of volume volume[j] and core radius radius[j] (the kernel's
 // regularization length) with vorticity vorticity[j] (1/s); its "strength" is vorticity * volume (m^3/s).
-// densityExcess is density above ambient (kg/m^3); temperature and fuel are carried for later stages.
+// densityExcess is density above ambient (kg/m^3). The thermal scalars (sim/thermo) are doubles: their
+// budgets (heat, fuel burned, soot made) must close to far better than float round-off over a run.
 #pragma once
 
 #include <cstddef>
@@ -18,8 +19,10 @@ struct Vortons {
   std::vector<float> radius;         // m, core radius
   std::vector<float> volume;         // m^3
   std::vector<float> densityExcess;  // kg/m^3 above ambient
-  std::vector<float> temperature;    // K above ambient (carried; no heat transfer yet)
-  std::vector<float> fuel;           // fraction (carried; no combustion yet)
+  std::vector<double> temperature;   // K above fluid.ambient_temperature
+  std::vector<double> fuel;          // fuel mass fraction, [0, 1]
+  std::vector<double> smoke;         // soot concentration, kg/m^3
+  std::vector<float> flame;          // heat release rate of the last reaction step, W/m^3 (rendering)
   std::vector<float> age;            // s since emission
 
   std::size_t size() const { return position.size(); }

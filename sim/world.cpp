@@ -1,5 +1,7 @@
 #include "sim/world.h"
 
+#include <algorithm>
+
 #include "engine/error.h"
 #include "sim/emitters.h"
 #include "sim/stages/diagnostics_stage.h"
@@ -9,6 +11,7 @@
 #include "sim/stages/operations_stage.h"
 #include "sim/stages/remesh_stage.h"
 #include "sim/stages/surface_stage.h"
+#include "sim/thermo/thermo_stages.h"
 
 namespace eddy {
 
@@ -19,14 +22,18 @@ World::World() {
   auto velocity = std::make_unique<VelocityStage>(velocityField_);
   auto diagnostics = std::make_unique<DiagnosticsStage>();
   auto health = std::make_unique<HealthStage>();
+  auto buoyancy = std::make_unique<BuoyancyStage>();
+  buoyancy_ = buoyancy.get();
   surface_ = surface.get();
   velocityStage_ = velocity.get();
   diagnostics_ = diagnostics.get();
   health_ = health.get();
   pipeline_.push_back(std::move(integrate));
   pipeline_.push_back(std::make_unique<DiffusionStage>());
+  pipeline_.push_back(std::make_unique<HeatStage>());
   pipeline_.push_back(std::make_unique<OperationsStage>(ops_));
   pipeline_.push_back(std::make_unique<RemeshStage>());
+  pipeline_.push_back(std::move(buoyancy));
   pipeline_.push_back(std::move(surface));
   pipeline_.push_back(std::move(velocity));
   pipeline_.push_back(std::move(diagnostics));
@@ -40,6 +47,8 @@ void World::declareParameters(ParameterSet& p) {
   VelocityField::bindings().declare(p);
   VorticitySource::bindings().declare(p);
   DiffusionStage::bindings().declare(p);
+  HeatStage::thermoBindings().declare(p);
+  HeatStage::combustionBindings().declare(p);
   RemeshStage::bindings().declare(p);
   HealthStage::bindings().declare(p);
   SurfaceStage::bindings().declare(p);
@@ -60,20 +69,18 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   params_.resetToDefaults();
   params_.setAll(scene.parameters, scene.path, "parameters");
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
+  HeatStage::validate(params_, scene.path);
   Vortons v;
   const float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
   ops_.load(scene.operations, scene.path, seed, budget_);
   opsJson_ = scene.operations;
-  bool injects = false;
-  for (const auto& op : scene.operations) {
-    const std::string type = op.value("type", "");
-    if (type == "jet" || (type == "emit" && op.value("target", "tracers") == "vortons")) injects = true;
-  }
-  health_->setEnergyInjected(injects);
   opsFile_ = scene.path;
   seed_ = seed;
   Tracers t;
   ops_.emitInitial(v, t);
+  // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for.
+  health_->setEnergyInjected(ops_.emitsVortons() ||
+                             std::any_of(v.fuel.begin(), v.fuel.end(), [](double y) { return y > 0.0; }));
   initialTracers_ = t;
   state_.tracers = std::move(t);
   if (maxExcess > 0.0f) params_.setDefault("surface.threshold", 0.5 * maxExcess);
@@ -112,6 +119,7 @@ void World::rebuildDerived() {
   profiler_.beginFrame();
   configure();
   StepContext context{profiler_};
+  buoyancy_->run(state_, context);
   surface_->run(state_, context);
   velocityStage_->run(state_, context);
   diagnostics_->run(state_, context);
@@ -156,6 +164,14 @@ nlohmann::json World::statsJson() const {
   j["eikonal_iterations"] = s.surface.iterations;
   j["divergence"] = {s.divergenceBefore, s.divergenceAfter};
   j["grid"] = {s.gridShape.nx, s.gridShape.ny, s.gridShape.nz};
+  const ThermoStepStats& t = s.thermo;
+  j["heat"] = t.totals.heat;
+  j["fuel_mass"] = t.totals.fuel;
+  j["smoke_mass"] = t.totals.smoke;
+  j["max_temperature"] = t.totals.maxTemperature;
+  j["heat_released"] = t.totalHeatReleased;
+  j["fuel_burned"] = t.totalFuelBurned;
+  j["burning"] = t.burning;
   return j;
 }
 
@@ -171,6 +187,11 @@ FrameView World::frameView() const {
   f.tracerPositions = state_.tracers.position;
   // The tracers' velocity grid (when tracers use one) doubles as the velocity-arrow overlay's field.
   f.velocity = state_.velocityGrid.empty() ? nullptr : &state_.velocityGrid;
+  auto volume = [](const UniformGrid<float>& g) { return g.empty() ? nullptr : &g; };
+  f.temperature = volume(state_.temperature);
+  f.smoke = volume(state_.smoke);
+  f.flame = volume(state_.flame);
+  f.ambientTemperature = float(HeatStage::read(params_).thermo.ambientTemperature);
   f.step = state_.stats.step;
   f.time = state_.stats.time;
   return f;

@@ -1,9 +1,11 @@
 // World: the simulation state and the pipeline of stages that makes one step (sim/stage.h), run in order
 // and timed:
 //   integrate (Runge-Kutta step of vortons and tracers, CFL-capped; first same as last) -> diffusion (PSE)
-//   -> operations (emitters, kills, the domain's sponge) -> remesh (every remesh.period steps: M4', the
-//   solenoidal projection, the moment-restoring drop) -> surface (splat density at x_{n+1}, identify, fill
-//   the SDF) -> velocity (u, grad u at x_{n+1}) -> diagnostics -> health (energy budget, stability checks).
+//   -> heat (cooling, combustion, thermal expansion) -> operations (emitters, kills, the domain's sponge)
+//   -> remesh (every remesh.period steps: M4', the solenoidal projection, the moment-restoring drop)
+//   -> buoyancy (each vorton's buoyant density from its heat and soot) -> surface (splat density and the
+//   volume fields at x_{n+1}, identify, fill the SDF) -> velocity (u, grad u at x_{n+1}) -> diagnostics
+//   -> health (energy budget, stability checks).
 // Each stage declares its own parameters (World::declareParameters collects them) and reads them at the
 // start of every step, so edits take effect on the next one. A non-finite value stops the step with
 // NonFiniteError naming the stage and step; the health stage stops a run going bad with UnstableError.
@@ -33,6 +35,7 @@ namespace eddy {
 class SurfaceStage;
 class DiagnosticsStage;
 class HealthStage;
+class BuoyancyStage;
 
 class World {
  public:
@@ -102,6 +105,7 @@ class World {
   VelocityStage* velocityStage_ = nullptr;
   DiagnosticsStage* diagnostics_ = nullptr;
   HealthStage* health_ = nullptr;
+  BuoyancyStage* buoyancy_ = nullptr;
 };
 
 }  // namespace eddy

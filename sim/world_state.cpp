@@ -22,6 +22,8 @@ constexpr auto kVortonFields = [](auto& v, auto&& f) {
   f(v.densityExcess);
   f(v.temperature);
   f(v.fuel);
+  f(v.smoke);
+  f(v.flame);
   f(v.age);
 };
 constexpr auto kTracerFields = [](auto& t, auto&& f) {
@@ -59,6 +61,8 @@ void World::writeState(ArchiveWriter& out) const {
   out.f64(s.buoyancyWork);
   out.f64(s.divergenceBefore);
   out.f64(s.divergenceAfter);
+  out.f64(s.thermo.totalHeatReleased);
+  out.f64(s.thermo.totalFuelBurned);
   writeParticles(out, "vortons", state_.vortons, kVortonFields);
   writeParticles(out, "tracers", state_.tracers, kTracerFields);
   ops_.writeState(out);
@@ -79,6 +83,8 @@ void World::readState(ArchiveReader& in) {
   s.buoyancyWork = in.f64();
   s.divergenceBefore = in.f64();
   s.divergenceAfter = in.f64();
+  s.thermo.totalHeatReleased = in.f64();
+  s.thermo.totalFuelBurned = in.f64();
   if (s.step < 0 || !std::isfinite(s.time) || !std::isfinite(s.dt)) {
     throw InputError(describe(in.file(), "clock", "holds a negative step or a non-finite time"));
   }

@@ -214,13 +214,21 @@ void Exporter::exportStep(const ExportFrame& f, Profiler& profiler) {
       return std::span<const float>(reinterpret_cast<const float*>(values.data()),
                                     values.size() * (sizeof(values[0]) / sizeof(float)));
     };
+    // The thermal scalars are doubles in the simulation; PLY points carry them as float32.
+    auto narrowed = [](const std::vector<double>& values) {
+      return std::vector<float>(values.begin(), values.end());
+    };
+    const std::vector<float> temperature = narrowed(v.temperature), fuel = narrowed(v.fuel),
+                             smoke = narrowed(v.smoke);
     const PointColumn vortons[] = {{"position", 3, floats(v.position)},
                                    {"vorticity", 3, floats(v.vorticity)},
                                    {"density_excess", 1, floats(v.densityExcess)},
                                    {"radius", 1, floats(v.radius)},
                                    {"volume", 1, floats(v.volume)},
-                                   {"temperature", 1, floats(v.temperature)},
-                                   {"fuel", 1, floats(v.fuel)},
+                                   {"temperature", 1, temperature},
+                                   {"fuel", 1, fuel},
+                                   {"smoke", 1, smoke},
+                                   {"flame", 1, floats(v.flame)},
                                    {"age", 1, floats(v.age)}};
     std::string path = numbered(outDir_ + "/particles", "vortons", step, "ply");
     writePointsPly(path, v.size(), vortons);

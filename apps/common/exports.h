@@ -7,7 +7,8 @@
 //   vdb        vdb/fluid_NNNNN.vdb: a "surface" level set (narrow band) and a "density" fog grid
 //              (engine/export/vdb_writer.h)
 //   particles  particles/vortons_NNNNN.ply (position, vorticity, density_excess, radius, volume,
-//              temperature, fuel, age) and particles/tracers_NNNNN.ply (position, age, density)
+//              temperature, fuel, smoke, flame, age) and particles/tracers_NNNNN.ply (position, age,
+//              density)
 //   mp4        video.mp4: the rendered frames, H.264 through the ffmpeg program
 //   (engine/export/video_writer.h)
 //

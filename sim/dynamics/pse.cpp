@@ -51,7 +51,7 @@ void gather(const CellList& cells, const std::vector<Packed>& packed, const Kern
         for (std::size_t s = b; s < e; ++s) {
           const Packed pi = packed[s];
           const glm::vec3 p = pos[s];
-          decltype(pi.q) acc{0.0f};
+          decltype(pi.q) acc{0};
           if (!cells.hashed()) {
             std::size_t n = 0;
             cells.forEachCandidateRun(p, k.cutoff, [&](std::uint32_t s0, std::uint32_t s1) {
@@ -87,10 +87,28 @@ struct PackedVec {
   glm::vec3 q;
   float v;
 };
+template <typename T>
 struct PackedScalar {
-  float q;
+  T q;
   float v;
 };
+
+template <typename T>
+void scalarRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const T> q,
+                 const CellList& cells, float nu, float epsilon, std::span<T> dqdt, float cutoffRatio) {
+  const std::size_t n = x.size();
+  check(n, volume.size(), q.size(), dqdt.size(), cells, nu, epsilon, cutoffRatio);
+  if (n == 0) return;
+  const auto order = cells.order();
+  std::vector<PackedScalar<T>> packed(n);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t s) {
+        packed[s] = {q[order[s]], volume[order[s]]};
+      },
+      4096);
+  gather(cells, packed, Kernel(nu, epsilon, cutoffRatio), [&](std::uint32_t i, T r) { dqdt[i] = r; });
+}
 
 }  // namespace
 
@@ -120,18 +138,12 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
 
 void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const float> q,
               const CellList& cells, float nu, float epsilon, std::span<float> dqdt, float cutoffRatio) {
-  const std::size_t n = x.size();
-  check(n, volume.size(), q.size(), dqdt.size(), cells, nu, epsilon, cutoffRatio);
-  if (n == 0) return;
-  const auto order = cells.order();
-  std::vector<PackedScalar> packed(n);
-  parallel::forEach(
-      0, n,
-      [&](std::size_t s) {
-        packed[s] = {q[order[s]], volume[order[s]]};
-      },
-      4096);
-  gather(cells, packed, Kernel(nu, epsilon, cutoffRatio), [&](std::uint32_t i, float r) { dqdt[i] = r; });
+  scalarRates(x, volume, q, cells, nu, epsilon, dqdt, cutoffRatio);
+}
+
+void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const double> q,
+              const CellList& cells, float nu, float epsilon, std::span<double> dqdt, float cutoffRatio) {
+  scalarRates(x, volume, q, cells, nu, epsilon, dqdt, cutoffRatio);
 }
 
 float pseMaxRate(std::span<const glm::vec3> x, std::span<const float> volume, const CellList& cells, float nu,

@@ -43,6 +43,11 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
 void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const float> q,
               const CellList& cells, float nu, float epsilon, std::span<float> dqdt,
               float cutoffRatio = kPseCutoffRatio);
+// Double-precision fields (the thermal scalars): the pair terms are summed in double, so sum_i q_i V_i
+// stays conserved to double round-off of the updates.
+void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::span<const double> q,
+              const CellList& cells, float nu, float epsilon, std::span<double> dqdt,
+              float cutoffRatio = kPseCutoffRatio);
 
 // max_i nu / eps^2 * sum_{j != i} V_j eta_eps(r_ij) (1/s): explicit Euler, RK2 and RK3 steps of PSE are
 // stable for dt <= 1 / pseMaxRate (the operator is symmetric in the V-weighted inner product, so its

@@ -20,11 +20,13 @@ namespace {
 struct Source {
   glm::dvec3 u;
   glm::vec3 omega;
-  float volume, rho, temp, fuel, age;
+  float volume, rho, age, flame;
+  double temp, fuel, smoke;
 };
 
 struct Maxima {
-  float omega = 0.0f, rho = 0.0f, temp = 0.0f, fuel = 0.0f;
+  float omega = 0.0f, rho = 0.0f;
+  double temp = 0.0, fuel = 0.0, smoke = 0.0;
 };
 
 struct Dropped {
@@ -32,8 +34,9 @@ struct Dropped {
   double density = 0.0;
 };
 
-inline float at(const std::vector<float>& v, std::size_t i) {
-  return i < v.size() ? v[i] : 0.0f;
+template <typename T>
+inline T at(const std::vector<T>& v, std::size_t i) {
+  return i < v.size() ? v[i] : T(0);
 }
 
 bool lexLess(const glm::ivec3& a, const glm::ivec3& b) {
@@ -88,8 +91,9 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
       0, n,
       [&](std::size_t s) {
         const std::size_t i = order[s];
-        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i], in.volume[i], at(in.densityExcess, i),
-                  at(in.temperature, i),          at(in.fuel, i),  at(in.age, i)};
+        src[s] = {cells_.lattice(in.position[i]), in.vorticity[i], in.volume[i],
+                  at(in.densityExcess, i),        at(in.age, i),   at(in.flame, i),
+                  at(in.temperature, i),          at(in.fuel, i),  at(in.smoke, i)};
       },
       4096);
   const Maxima mx = parallel::reduce(
@@ -101,12 +105,13 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
           m.rho = std::max(m.rho, std::abs(src[s].rho));
           m.temp = std::max(m.temp, std::abs(src[s].temp));
           m.fuel = std::max(m.fuel, std::abs(src[s].fuel));
+          m.smoke = std::max(m.smoke, std::abs(src[s].smoke));
         }
         return m;
       },
       [](const Maxima& a, const Maxima& b) {
         return Maxima{std::max(a.omega, b.omega), std::max(a.rho, b.rho), std::max(a.temp, b.temp),
-                      std::max(a.fuel, b.fuel)};
+                      std::max(a.fuel, b.fuel), std::max(a.smoke, b.smoke)};
       });
 
   // The nodes within reach of some particle (a particle in cell c reaches nodes c-1 .. c+2 per axis), in
@@ -166,13 +171,15 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
   rho_.resize(m);
   temp_.resize(m);
   fuel_.resize(m);
+  smoke_.resize(m);
+  flame_.resize(m);
   age_.resize(m);
   parallel::forEach(
       0, m,
       [&](std::size_t q) {
         const glm::ivec3 k = nodes_[q];
         glm::dvec3 w(0.0);
-        double r = 0.0, t = 0.0, f = 0.0, a = 0.0, aw = 0.0;
+        double r = 0.0, t = 0.0, f = 0.0, sm = 0.0, fl = 0.0, a = 0.0, aw = 0.0;
         for (int z = k.z - 2; z <= k.z + 1; ++z)
           for (int y = k.y - 2; y <= k.y + 1; ++y)
             for (int x = k.x - 2; x <= k.x + 1; ++x)
@@ -184,13 +191,17 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
                 r += wt * p.rho;
                 t += wt * p.temp;
                 f += wt * p.fuel;
+                sm += wt * p.smoke;
+                fl += wt * p.flame;
                 a += std::abs(wt) * p.age;
                 aw += std::abs(wt);
               });
         omega_[q] = glm::vec3(w * invCell);
         rho_[q] = float(r * invCell);
-        temp_[q] = float(t * invCell);
-        fuel_[q] = float(f * invCell);
+        temp_[q] = t * invCell;
+        fuel_[q] = f * invCell;
+        smoke_[q] = sm * invCell;
+        flame_[q] = float(fl * invCell);
         age_[q] = aw > 0.0 ? float(a / aw) : 0.0f;
       },
       256);
@@ -201,7 +212,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
       0, m,
       [&](std::size_t q) {
         keep_[q] = glm::length(omega_[q]) > thr * mx.omega || std::abs(rho_[q]) > thr * mx.rho ||
-                   std::abs(temp_[q]) > thr * mx.temp || std::abs(fuel_[q]) > thr * mx.fuel;
+                   std::abs(temp_[q]) > thr * mx.temp || std::abs(fuel_[q]) > thr * mx.fuel ||
+                   std::abs(smoke_[q]) > thr * mx.smoke;
       },
       4096);
   const double cellVolume = double(h) * h * h;
@@ -231,6 +243,8 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
     out.add(glm::vec3(o + glm::dvec3(nodes_[q]) * double(h)), omega_[q], h, volume, rho_[q]);
     out.temperature.back() = temp_[q];
     out.fuel.back() = fuel_[q];
+    out.smoke.back() = smoke_[q];
+    out.flame.back() = flame_[q];
     out.age.back() = age_[q];
   }
   stats.kept = kept;

@@ -5,11 +5,11 @@
 // so total strength sum omega V, its first moments (linear impulse) and second moments are conserved exactly
 // (up to round-off and the strength of the lattice particles dropped by the threshold).
 // Each field is carried as its content: node k gets omega_k h^3 = sum_p W omega_p V_p, and likewise density
-// excess, temperature and fuel (content q V). Output vortons sit on the nodes x_k = origin + k h with
-// radius h and volume h^3, and the age
-// averaged over the contributing particles with weights |W| V (so age-based removal keeps working). A node is
-// kept when some field exceeds dropThreshold times that field's largest |value| over the input (|omega| for
-// vorticity); the rest are dropped.
+// excess, temperature, fuel, smoke and flame (content q V; the thermal scalars in double). Output vortons sit
+// on the nodes x_k = origin + k h with radius h and volume h^3, and the age averaged over the contributing
+// particles with weights |W| V (so age-based removal keeps working). A node is kept when some field exceeds
+// dropThreshold times that field's largest |value| over the input (|omega| for vorticity); the rest are
+// dropped.
 //
 // Inputs: vortons (SI units as in vortons.h), spacing h (m), lattice origin (m). Output: a new Vortons, in
 // lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) plus O(box) for a compact particle cloud
@@ -71,7 +71,8 @@ class Remesher {
   std::vector<glm::ivec3> nodes_;
   std::vector<unsigned char> mask_, tmp_;
   std::vector<glm::vec3> omega_;
-  std::vector<float> rho_, temp_, fuel_, age_;
+  std::vector<float> rho_, flame_, age_;
+  std::vector<double> temp_, fuel_, smoke_;
   std::vector<unsigned char> keep_;
 };
 

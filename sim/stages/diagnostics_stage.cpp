@@ -4,11 +4,13 @@
 
 #include "engine/parallel.h"
 #include "sim/stages/vorticity_source.h"
+#include "sim/thermo/thermo_stages.h"
 
 namespace eddy {
 
 void DiagnosticsStage::configure(const ParameterSet& p) {
   ambientDensity_ = VorticitySource::bindings().read(p).ambientDensity;
+  thermo_ = HeatStage::read(p).thermo;
 }
 
 void DiagnosticsStage::run(SimState& state, StepContext& context) {
@@ -20,6 +22,7 @@ void DiagnosticsStage::run(SimState& state, StepContext& context) {
   double mass = 0.0;
   for (float d : state.density.values()) mass += d;
   stats.gridMass = mass * double(h) * double(h) * double(h);
+  stats.thermo.totals = thermoTotals(state.vortons, thermo_);
   Tracers& t = state.tracers;
   t.density.resize(t.size());
   parallel::forEach(

@@ -1,11 +1,12 @@
 // The diagnostics stage: the invariants and measures of the step (total vorticity, impulses, kinetic energy
 // about the vorticity centroid, enstrophy, mass; liquid volume and grid mass from the grids), the density
-// at each tracer, and |omega| per vorton for the renderer's overlay.
-// Reads: vortons, velocity, density, sdf, tracers. Writes: stats.diagnostics, stats.liquidVolume,
-// stats.gridMass, tracers.density, vorticityMagnitude. Profiler row: diagnostics.
+// at each tracer, the thermal totals (heat content, fuel, soot), and |omega| per vorton for the renderer's
+// overlay. Reads: vortons, velocity, density, sdf, tracers. Writes: stats.diagnostics, stats.liquidVolume,
+// stats.gridMass, stats.thermo.totals, tracers.density, vorticityMagnitude. Profiler row: diagnostics.
 #pragma once
 
 #include "sim/stage.h"
+#include "sim/thermo/thermo.h"
 
 namespace eddy {
 
@@ -17,6 +18,7 @@ class DiagnosticsStage final : public Stage {
 
  private:
   float ambientDensity_ = 1000.0f;
+  ThermoSettings thermo_;
 };
 
 }  // namespace eddy

@@ -1,8 +1,12 @@
-// The diffusion stage: viscous diffusion of the vorticity and diffusion of the density excess by particle
-// strength exchange (sim/dynamics/pse.h), as explicit Euler sub-steps after advection (operator splitting),
-// each within the PSE stability limit dt <= 0.125 eps^2 / nu (eps the largest core radius, cutoff 3 eps).
-// Skipped when both coefficients are 0. Parameters: fluid.viscosity, fluid.density_diffusivity.
-// Reads: vortons, context.dt. Writes: vortons (vorticity, densityExcess). Profiler row: diffusion.
+// The diffusion stage: viscous diffusion of the vorticity and diffusion of the density excess, temperature,
+// fuel and soot, each with its own coefficient, by particle strength exchange (sim/dynamics/pse.h), as
+// explicit Euler sub-steps after advection (operator splitting), each within the PSE stability limit
+// dt <= 0.125 eps^2 / nu (eps the largest core radius, cutoff 3 eps, nu the largest coefficient). Every field
+// is conserved (sum q V) to its precision's round-off. Skipped when all coefficients are 0. Parameters:
+// fluid.viscosity, fluid.density_diffusivity, fluid.heat_diffusivity, fluid.fuel_diffusivity,
+// fluid.smoke_diffusivity.
+// Reads: vortons, context.dt. Writes: vortons (vorticity, densityExcess, temperature, fuel, smoke).
+// Profiler row: diffusion.
 #pragma once
 
 #include <vector>
@@ -16,6 +20,9 @@ namespace eddy {
 struct DiffusionSettings {
   float viscosity = 0.0f;           // m^2/s
   float densityDiffusivity = 0.0f;  // m^2/s
+  float heatDiffusivity = 0.0f;     // m^2/s (thermal diffusivity kappa)
+  float fuelDiffusivity = 0.0f;     // m^2/s
+  float smokeDiffusivity = 0.0f;    // m^2/s
 };
 
 class DiffusionStage final : public Stage {
@@ -30,6 +37,7 @@ class DiffusionStage final : public Stage {
   CellList cells_;
   std::vector<glm::vec3> rateOmega_;
   std::vector<float> rateDensity_;
+  std::vector<double> rateScalar_;
 };
 
 }  // namespace eddy

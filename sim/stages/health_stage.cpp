@@ -41,8 +41,11 @@ void HealthStage::configure(const ParameterSet& p) {
 double HealthStage::buoyancyPower(const SimState& state) const {
   const Vortons& v = state.vortons;
   double p = 0.0;
-  for (std::size_t i = 0; i < v.size() && i < state.velocity.size(); ++i)
-    p += double(v.densityExcess[i]) * v.volume[i] * glm::dot(buoyancy_, state.velocity[i]);
+  const bool thermal = state.buoyantExcess.size() == v.size();
+  for (std::size_t i = 0; i < v.size() && i < state.velocity.size(); ++i) {
+    const float excess = thermal ? state.buoyantExcess[i] : v.densityExcess[i];
+    p += double(excess) * v.volume[i] * glm::dot(buoyancy_, state.velocity[i]);
+  }
   return p;
 }
 

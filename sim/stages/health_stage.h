@@ -1,10 +1,10 @@
 // The health stage: the energy budget and the checks that stop a run going bad (sim/health.h). It
-// integrates the work done by buoyancy, W = int sum rho'_i V_i g . u_i dt (trapezoidal, g scaled like the
-// baroclinic term), and stops the run (UnstableError, exit 1) when the kinetic energy turns negative,
-// exceeds E(0) + W by more than health.energy_growth (over the whole run, or over the last health.window
-// seconds), or dt leaves the Lagrangian stability bound or falls below time.dt's minimum. Parameters:
-// health.*.
-// Reads: vortons, velocity, stats, strainStep, context.dt. Writes: stats.buoyancyWork. Profiler row: health.
+// integrates the work done by buoyancy, W = int sum rho'_i V_i g . u_i dt (rho' the buoyant excess)
+// (trapezoidal, g scaled like the baroclinic term), and stops the run (UnstableError, exit 1) when the
+// kinetic energy turns negative, exceeds E(0) + W by more than health.energy_growth (over the whole run, or
+// over the last health.window seconds), or dt leaves the Lagrangian stability bound or falls below time.dt's
+// minimum. Parameters: health.*. Reads: vortons, buoyantExcess, velocity, stats, strainStep, context.dt.
+// Writes: stats.buoyancyWork. Profiler row: health.
 #pragma once
 
 #include <deque>

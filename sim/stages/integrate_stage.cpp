@@ -120,8 +120,10 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
     checkFinite(out, "tracers", step);
   };
 
+  // The baroclinic term's density: the buoyancy grid (with heat and soot) when there is one.
+  const UniformGrid<float>& buoyant = state.buoyancy.empty() ? state.density : state.buoyancy;
   // Stage 0 is the cached velocity at x_n.
-  vorticity_.evaluate(v.position, v.vorticity, state.gradient, state.density, kr_[0], context.profiler, step);
+  vorticity_.evaluate(v.position, v.vorticity, state.gradient, buoyant, kr_[0], context.profiler, step);
   for (std::size_t i = 0; i < n; ++i) ku_[0][i] = state.velocity[i] + windV;
   tracerStageVelocity(v, tracers.position, kt_[0]);
 
@@ -141,8 +143,8 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
         tracerStage_[i] = tracers.position[i] + increment(kt_, i, tab.a[st], st, dt);
     }
     velocity_.atVortons(stage_, false, stageVelocity_, stageGradient_, context.profiler, step);
-    vorticity_.evaluate(stage_.position, stage_.vorticity, stageGradient_, state.density, kr_[st],
-                        context.profiler, step);
+    vorticity_.evaluate(stage_.position, stage_.vorticity, stageGradient_, buoyant, kr_[st], context.profiler,
+                        step);
     for (std::size_t i = 0; i < n; ++i) ku_[st][i] = stageVelocity_[i] + windV;
     tracerStageVelocity(stage_, tracerStage_, kt_[st]);
   }

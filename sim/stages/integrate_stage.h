@@ -4,12 +4,13 @@
 // "First same as last": stage 0 is the velocity the velocity stage left in the state (u, grad u at x_n), so
 // a step costs one velocity evaluation per Runge-Kutta stage after the first. dt = min(time.dt,
 // cfl * min(core radius) / max|u|, cfl / max|grad u|) (the spacing CFL and the Lagrangian stability bound).
-// The baroclinic term at every stage samples the density grid splatted at x_n. Tracers move with the
+// The baroclinic term at every stage samples the density grid splatted at x_n (the buoyancy grid, with heat
+// and soot, when there is one). Tracers move with the
 // solver's velocity at them at every stage (tracers.velocity = direct), or through a velocity grid the
 // solver fills once at x_n (grid: the article's hybrid, far cheaper for many tracers).
-// Reads: vortons, tracers, velocity, gradient, density. Writes: vortons (position, vorticity), tracers
-// (position), velocityGrid, strainStep, stats (step, time, dt: the clock advances here); context.dt. Profiler
-// rows: velocity, vorticity, advect, tracers.
+// Reads: vortons, tracers, velocity, gradient, density, buoyancy. Writes: vortons (position, vorticity),
+// tracers (position), velocityGrid, strainStep, stats (step, time, dt: the clock advances here); context.dt.
+// Profiler rows: velocity, vorticity, advect, tracers.
 #pragma once
 
 #include <vector>

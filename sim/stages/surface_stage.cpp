@@ -74,7 +74,20 @@ void SurfaceStage::run(SimState& state, StepContext& context) {
                                ? fixedGrid(settings_.gridMin, settings_.gridMax, settings_.fit())
                                : fitGrid(state.vortons, settings_.kernelScale, settings_.fit());
     if (!(state.density.geometry() == g)) state.density.reshape(g);
-    splatter_.splat(state.vortons, settings_.kernelScale, state.density);
+    const Vortons& v = state.vortons;
+    if (state.buoyantExcess.size() == v.size() && !v.empty()) {
+      // The buoyancy stage found heat or soot: the volume fields come from the same pass as the density.
+      const SplatField fields[] = {{v.densityExcess.data(), nullptr, &state.density},
+                                   {state.buoyantExcess.data(), nullptr, &state.buoyancy},
+                                   {nullptr, v.temperature.data(), &state.temperature},
+                                   {nullptr, v.smoke.data(), &state.smoke},
+                                   {v.flame.data(), nullptr, &state.flame}};
+      splatter_.splat(v, settings_.kernelScale, fields);
+    } else {
+      splatter_.splat(v, settings_.kernelScale, state.density);
+      for (UniformGrid<float>* grid : {&state.buoyancy, &state.temperature, &state.smoke, &state.flame})
+        if (!grid->empty()) *grid = UniformGrid<float>();
+    }
   }
   const SurfaceStats st = surface_.compute(state.density, settings_.surface(), state.sdf);
   profiler.add(profiler.stage("identify"), st.identifyMs);

@@ -1,7 +1,10 @@
 // The surface stage: splat the vortons' density excess onto the uniform grid (fit to the vortons, or a fixed
 // box), identify where it crosses surface.threshold, and fill the signed distance field (the chosen
-// distance fill). Parameters: splat.*, grid.*, surface.*.
-// Reads: vortons. Writes: density, sdf, stats.surface, stats.gridShape.
+// distance fill). When the buoyancy stage left a buoyant excess per vorton, the same pass also splats it,
+// the temperature, the soot and the flame rate onto grids of the density's lattice (else those are empty).
+// Parameters: splat.*, grid.*, surface.*.
+// Reads: vortons, buoyantExcess. Writes: density, buoyancy, temperature, smoke, flame, sdf, stats.surface,
+// stats.gridShape.
 // Profiler rows: splat, identify, eikonal.
 #pragma once
 

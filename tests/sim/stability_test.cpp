@@ -225,14 +225,14 @@ TEST(Stability, CoaxialRingsLeapfrog) {
   Vortons v = w.vortons();
   for (std::size_t i = 0; i < v.size(); ++i) {
     const bool second = v.position[i].y > 0.5f;
-    v.temperature[i] = second ? 1.0f : 0.0f;
+    v.temperature[i] = second ? 1.0 : 0.0;
     v.densityExcess[i] = second ? 0.0f : 1.0f;
   }
   w.setVortons(v);
   auto centroids = [](const Vortons& v) {
     double wa = 0, wb = 0, ya = 0, yb = 0;
     for (std::size_t i = 0; i < v.size(); ++i) {
-      const double a = std::max(0.0f, v.densityExcess[i]), b = std::max(0.0f, v.temperature[i]);
+      const double a = std::max(0.0, double(v.densityExcess[i])), b = std::max(0.0, v.temperature[i]);
       if (!(a + b > 0)) continue;
       const double strength = glm::length(v.vorticity[i]) * v.volume[i];
       wa += strength * a / (a + b);
