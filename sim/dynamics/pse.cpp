@@ -110,7 +110,62 @@ void scalarRates(std::span<const glm::vec3> x, std::span<const float> volume, st
   gather(cells, packed, Kernel(nu, epsilon, cutoffRatio), [&](std::uint32_t i, T r) { dqdt[i] = r; });
 }
 
+// Every carried field of a vorton, for one fused neighbour pass.
+struct Carried {
+  glm::vec3 w;
+  float r;
+  double t, y, s;
+  Carried() = default;
+  explicit Carried(int) : w(0.0f), r(0.0f), t(0.0), y(0.0), s(0.0) {}
+  Carried(const glm::vec3& w_, float r_, double t_, double y_, double s_)
+      : w(w_), r(r_), t(t_), y(y_), s(s_) {}
+  Carried operator-(const Carried& o) const { return {w - o.w, r - o.r, t - o.t, y - o.y, s - o.s}; }
+  Carried operator*(float k) const { return {w * k, r * k, t * k, y * k, s * k}; }
+  Carried& operator+=(const Carried& o) {
+    w += o.w;
+    r += o.r;
+    t += o.t;
+    y += o.y;
+    s += o.s;
+    return *this;
+  }
+};
+struct PackedCarried {
+  Carried q;
+  float v;
+};
+
 }  // namespace
+
+void pseRatesCarried(std::span<const glm::vec3> x, std::span<const float> volume, const PseCarriedFields& q,
+                     const CellList& cells, const PseCoefficients& nu, float epsilon, PseCarriedRates& out,
+                     float cutoffRatio) {
+  const std::size_t n = x.size();
+  const float largest = std::max({nu.vorticity, nu.density, nu.temperature, nu.fuel, nu.smoke});
+  check(n, volume.size(), q.vorticity.size(), out.vorticity.size(), cells, largest, epsilon, cutoffRatio);
+  for (std::size_t size : {q.density.size(), q.temperature.size(), q.fuel.size(), q.smoke.size(),
+                           out.density.size(), out.temperature.size(), out.fuel.size(), out.smoke.size()})
+    if (size != n) throw InputError("pse: every carried field needs one value per particle");
+  if (n == 0) return;
+  const auto order = cells.order();
+  std::vector<PackedCarried> packed(n);
+  parallel::forEach(
+      0, n,
+      [&](std::size_t s) {
+        const std::size_t i = order[s];
+        packed[s] = {Carried(q.vorticity[i], q.density[i], q.temperature[i], q.fuel[i], q.smoke[i]),
+                     volume[i]};
+      },
+      4096);
+  // The kernel at unit coefficient; each field is scaled by its own afterwards.
+  gather(cells, packed, Kernel(1.0f, epsilon, cutoffRatio), [&](std::uint32_t i, const Carried& r) {
+    out.vorticity[i] = r.w * nu.vorticity;
+    out.density[i] = r.r * nu.density;
+    out.temperature[i] = r.t * double(nu.temperature);
+    out.fuel[i] = r.y * double(nu.fuel);
+    out.smoke[i] = r.s * double(nu.smoke);
+  });
+}
 
 double pseKernelConstant(float cutoffRatio) {
   const double c = cutoffRatio;

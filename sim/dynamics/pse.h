@@ -49,6 +49,26 @@ void pseRates(std::span<const glm::vec3> x, std::span<const float> volume, std::
               const CellList& cells, float nu, float epsilon, std::span<double> dqdt,
               float cutoffRatio = kPseCutoffRatio);
 
+// Every field a vorton carries, diffused at once: one neighbour pass evaluates the kernel for all of them
+// (each scaled by its own coefficient; a zero coefficient gives zero rates), so extra scalars cost their
+// arithmetic, not another neighbour search. Same conservation as the single-field forms.
+struct PseCarriedFields {
+  std::span<const glm::vec3> vorticity;
+  std::span<const float> density;
+  std::span<const double> temperature, fuel, smoke;
+};
+struct PseCarriedRates {
+  std::span<glm::vec3> vorticity;
+  std::span<float> density;
+  std::span<double> temperature, fuel, smoke;
+};
+struct PseCoefficients {
+  float vorticity = 0.0f, density = 0.0f, temperature = 0.0f, fuel = 0.0f, smoke = 0.0f;  // m^2/s
+};
+void pseRatesCarried(std::span<const glm::vec3> x, std::span<const float> volume, const PseCarriedFields& q,
+                     const CellList& cells, const PseCoefficients& nu, float epsilon, PseCarriedRates& out,
+                     float cutoffRatio = kPseCutoffRatio);
+
 // max_i nu / eps^2 * sum_{j != i} V_j eta_eps(r_ij) (1/s): explicit Euler, RK2 and RK3 steps of PSE are
 // stable for dt <= 1 / pseMaxRate (the operator is symmetric in the V-weighted inner product, so its
 // eigenvalues are real, <= 0 and >= -2 * pseMaxRate). Returns 0 for fewer than two particles. Cost as

@@ -180,6 +180,10 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
         const glm::ivec3 k = nodes_[q];
         glm::dvec3 w(0.0);
         double r = 0.0, t = 0.0, f = 0.0, sm = 0.0, fl = 0.0, a = 0.0, aw = 0.0;
+        // The thermal scalars' range over the contributing particles: M4' overshoots at a front (its
+        // negative lobes), and repeated remeshing would grow new extrema of temperature, fuel and soot.
+        double tLo = HUGE_VAL, tHi = -HUGE_VAL, fLo = HUGE_VAL, fHi = -HUGE_VAL, sLo = HUGE_VAL,
+               sHi = -HUGE_VAL;
         for (int z = k.z - 2; z <= k.z + 1; ++z)
           for (int y = k.y - 2; y <= k.y + 1; ++y)
             for (int x = k.x - 2; x <= k.x + 1; ++x)
@@ -192,15 +196,22 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
                 t += wt * p.temp;
                 f += wt * p.fuel;
                 sm += wt * p.smoke;
+                if (wt != 0.0) {
+                  tLo = std::min(tLo, p.temp), tHi = std::max(tHi, p.temp);
+                  fLo = std::min(fLo, p.fuel), fHi = std::max(fHi, p.fuel);
+                  sLo = std::min(sLo, p.smoke), sHi = std::max(sHi, p.smoke);
+                }
                 fl += wt * p.flame;
                 a += std::abs(wt) * p.age;
                 aw += std::abs(wt);
               });
         omega_[q] = glm::vec3(w * invCell);
         rho_[q] = float(r * invCell);
-        temp_[q] = t * invCell;
-        fuel_[q] = f * invCell;
-        smoke_[q] = sm * invCell;
+        // Clipped to that range (the remesh stage restores the clipped content, sim/dynamics/remesh.h).
+        const bool any = tLo <= tHi && settings.clipScalars;
+        temp_[q] = any ? std::clamp(t * invCell, std::min(tLo, 0.0), tHi) : t * invCell;
+        fuel_[q] = any ? std::clamp(f * invCell, std::min(fLo, 0.0), fHi) : f * invCell;
+        smoke_[q] = any ? std::clamp(sm * invCell, std::min(sLo, 0.0), sHi) : sm * invCell;
         flame_[q] = float(fl * invCell);
         age_[q] = aw > 0.0 ? float(a / aw) : 0.0f;
       },
@@ -261,11 +272,15 @@ StrengthMoments strengthMoments(const Vortons& v) {
           m.strength += a;
           m.impulse += 0.5 * glm::cross(glm::dvec3(v.position[i]), a);
           m.mass += double(v.densityExcess[i]) * v.volume[i];
+          m.heat += v.temperature[i] * v.volume[i];
+          m.fuel += v.fuel[i] * v.volume[i];
+          m.smoke += v.smoke[i] * v.volume[i];
         }
         return m;
       },
       [](const StrengthMoments& a, const StrengthMoments& b) {
-        return StrengthMoments{a.strength + b.strength, a.impulse + b.impulse, a.mass + b.mass};
+        return StrengthMoments{a.strength + b.strength, a.impulse + b.impulse, a.mass + b.mass,
+                               a.heat + b.heat,         a.fuel + b.fuel,       a.smoke + b.smoke};
       });
 }
 
@@ -277,6 +292,16 @@ void restoreMoments(Vortons& v, const StrengthMoments& target) {
   if (absMass > 0.0) {
     const double f = (target.mass - now.mass) / absMass;
     for (std::size_t i = 0; i < n; ++i) v.densityExcess[i] += float(f * std::abs(v.densityExcess[i]));
+  }
+  // The thermal contents likewise, in double.
+  for (auto [field, want, have] :
+       {std::tuple{&v.temperature, target.heat, now.heat}, std::tuple{&v.fuel, target.fuel, now.fuel},
+        std::tuple{&v.smoke, target.smoke, now.smoke}}) {
+    double absolute = 0.0;
+    for (std::size_t i = 0; i < n; ++i) absolute += std::abs((*field)[i]) * v.volume[i];
+    if (!(absolute > 0.0)) continue;
+    const double f = (want - have) / absolute;
+    for (std::size_t i = 0; i < n; ++i) (*field)[i] += f * std::abs((*field)[i]);
   }
   double total = 0.0;
   glm::dvec3 c(0.0);

@@ -5,11 +5,13 @@
 // so total strength sum omega V, its first moments (linear impulse) and second moments are conserved exactly
 // (up to round-off and the strength of the lattice particles dropped by the threshold).
 // Each field is carried as its content: node k gets omega_k h^3 = sum_p W omega_p V_p, and likewise density
-// excess, temperature, fuel, smoke and flame (content q V; the thermal scalars in double). Output vortons sit
-// on the nodes x_k = origin + k h with radius h and volume h^3, and the age averaged over the contributing
-// particles with weights |W| V (so age-based removal keeps working). A node is kept when some field exceeds
-// dropThreshold times that field's largest |value| over the input (|omega| for vorticity); the rest are
-// dropped.
+// excess, temperature, fuel, smoke and flame (content q V; the thermal scalars in double). The thermal
+// scalars are then clipped (clipScalars) to [min(0, lowest), highest] of the particles that reach the node,
+// so remeshing makes no new extremum of temperature, fuel or soot (M4' overshoots at fronts); restoreMoments
+// gives the clipped content back. Output vortons sit on the nodes x_k = origin + k h with radius h and volume
+// h^3, and the age averaged over the contributing particles with weights |W| V (so age-based removal keeps
+// working). A node is kept when some field exceeds dropThreshold times that field's largest |value| over the
+// input (|omega| for vorticity); the rest are dropped.
 //
 // Inputs: vortons (SI units as in vortons.h), spacing h (m), lattice origin (m). Output: a new Vortons, in
 // lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) plus O(box) for a compact particle cloud
@@ -32,6 +34,7 @@ struct RemeshSettings {
   float spacing = 0.0f;         // h, m; must be > 0
   glm::vec3 origin{0.0f};       // a lattice node, m
   float dropThreshold = 1e-4f;  // relative to each field's input maximum; 0 keeps every non-zero node
+  bool clipScalars = true;      // clip the thermal scalars to their contributors' range (see above)
 };
 
 struct RemeshStats {
@@ -43,10 +46,11 @@ struct RemeshStats {
 };
 
 // Total strength sum omega V, linear impulse 1/2 sum x x omega V and mass excess sum rho' V (double sums,
-// m^3/s, m^4/s and kg).
+// m^3/s, m^4/s and kg), and the thermal contents sum T' V (K m^3), sum Y V (m^3) and sum S V (kg).
 struct StrengthMoments {
   glm::dvec3 strength{0.0}, impulse{0.0};
   double mass = 0.0;
+  double heat = 0.0, fuel = 0.0, smoke = 0.0;
 };
 StrengthMoments strengthMoments(const Vortons& v);
 
@@ -57,7 +61,8 @@ StrengthMoments strengthMoments(const Vortons& v);
 //   delta(omega_k V_k) = w_k (a + b x (x_k - c)),  w_k = |omega_k| V_k / sum |omega| V,  c = sum w_k x_k,
 // with a = the strength deficit and b = J^-1 (2 impulse deficit - c x a), J = sum w_k (|r_k|^2 I - r_k
 // r_k^T), r_k = x_k - c, which gives both moments back exactly (to round-off); likewise the mass excess
-// deficit is shared in proportion to |rho'_k| V_k. Each part is a no-op when v has no vorticity (no density).
+// deficit is shared in proportion to |rho'_k| V_k, and each thermal content's (heat, fuel, soot) in
+// proportion to |q_k| V_k. Each part is a no-op when v has none of its field.
 void restoreMoments(Vortons& v, const StrengthMoments& target);
 
 class Remesher {

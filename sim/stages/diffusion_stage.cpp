@@ -40,22 +40,21 @@ void DiffusionStage::run(SimState& state, StepContext& context) {
   cells_.build(v.position, CellList::cellSizeFor(pseCutoff(eps)));
   rateOmega_.resize(n);
   rateDensity_.resize(n);
+  rateT_.resize(n);
+  rateY_.resize(n);
+  rateS_.resize(n);
+  const PseCoefficients nu{s.viscosity, s.densityDiffusivity, s.heatDiffusivity, s.fuelDiffusivity,
+                           s.smokeDiffusivity};
+  PseCarriedRates rates{rateOmega_, rateDensity_, rateT_, rateY_, rateS_};
   for (int k = 0; k < substeps; ++k) {
-    if (s.viscosity > 0.0f) {
-      pseRates(v.position, v.volume, v.vorticity, cells_, s.viscosity, eps, rateOmega_);
-      for (std::size_t i = 0; i < n; ++i) v.vorticity[i] += h * rateOmega_[i];
-    }
-    if (s.densityDiffusivity > 0.0f) {
-      pseRates(v.position, v.volume, v.densityExcess, cells_, s.densityDiffusivity, eps, rateDensity_);
-      for (std::size_t i = 0; i < n; ++i) v.densityExcess[i] += h * rateDensity_[i];
-    }
-    for (auto [field, nu] :
-         {std::pair{&v.temperature, s.heatDiffusivity}, std::pair{&v.fuel, s.fuelDiffusivity},
-          std::pair{&v.smoke, s.smokeDiffusivity}}) {
-      if (!(nu > 0.0f)) continue;
-      rateScalar_.resize(n);
-      pseRates(v.position, v.volume, *field, cells_, nu, eps, rateScalar_);
-      for (std::size_t i = 0; i < n; ++i) (*field)[i] += double(h) * rateScalar_[i];
+    pseRatesCarried(v.position, v.volume, {v.vorticity, v.densityExcess, v.temperature, v.fuel, v.smoke},
+                    cells_, nu, eps, rates);
+    for (std::size_t i = 0; i < n; ++i) {
+      v.vorticity[i] += h * rateOmega_[i];
+      v.densityExcess[i] += h * rateDensity_[i];
+      v.temperature[i] += double(h) * rateT_[i];
+      v.fuel[i] += double(h) * rateY_[i];
+      v.smoke[i] += double(h) * rateS_[i];
     }
   }
   checkFinite(v.vorticity, "diffusion", state.stats.step);

@@ -4,7 +4,7 @@
 // dt <= 0.125 eps^2 / nu (eps the largest core radius, cutoff 3 eps, nu the largest coefficient). Every field
 // is conserved (sum q V) to its precision's round-off. Skipped when all coefficients are 0. Parameters:
 // fluid.viscosity, fluid.density_diffusivity, fluid.heat_diffusivity, fluid.fuel_diffusivity,
-// fluid.smoke_diffusivity.
+// fluid.smoke_diffusivity. All fields share one neighbour pass per sub-step (pseRatesCarried).
 // Reads: vortons, context.dt. Writes: vortons (vorticity, densityExcess, temperature, fuel, smoke).
 // Profiler row: diffusion.
 #pragma once
@@ -37,7 +37,7 @@ class DiffusionStage final : public Stage {
   CellList cells_;
   std::vector<glm::vec3> rateOmega_;
   std::vector<float> rateDensity_;
-  std::vector<double> rateScalar_;
+  std::vector<double> rateT_, rateY_, rateS_;
 };
 
 }  // namespace eddy

@@ -87,4 +87,41 @@ BENCHMARK(BM_Splat)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The cost of the thermal scalars: one step of a density ball with density diffusion (scalars 0) against the
+// same ball also carrying temperature, fuel and soot, each diffused, with the flame splatted and the
+// reaction checked (scalars 1; the values are small, so the flow is the same). About 2e4 vortons.
+void BM_ThermalScalars(benchmark::State& state) {
+  eddy::parallel::setThreadCount(int(state.range(1)));
+  const bool thermal = state.range(0) != 0;
+  const std::string extra = thermal ? R"(, "temperature": 0.5, "fuel": 0.01, "smoke": 0.001)" : "";
+  const std::string diffusivities =
+      thermal
+          ? R"(, "fluid.heat_diffusivity": 1e-5, "fluid.fuel_diffusivity": 1e-5, "fluid.smoke_diffusivity": 1e-5)"
+          : "";
+  const eddy::SceneFile scene = eddy::parseScene(
+      R"({"version": 1, "parameters": {"time.dt": 0.01, "fluid.ambient_density": 1000, "grid.spacing": 0.0125,
+        "splat.kernel_scale": 3.0, "velocity.solver": "treecode", "fluid.viscosity": 1e-5,
+        "fluid.density_diffusivity": 1e-5)" +
+          diffusivities + R"(},
+      "emitters": [{"type": "density_ball", "center": [0, 0.55, 0], "radius": 0.25, "density_excess": 300,
+                    "spacing": 0.015)" +
+          extra + "}]}",
+      "bench-thermal.json");
+  eddy::World w;
+  w.load(scene);
+  for (int n = 0; n < 3; ++n) w.step();
+  w.profiler().clear();
+  for (auto _ : state) w.step();
+  state.counters["vortons"] = double(w.vortons().size());
+  for (const auto& s : w.profiler().summary()) state.counters[s.name + "_ms"] = s.meanMs;
+  state.SetLabel(thermal ? "density + temperature, fuel, smoke, flame" : "density alone");
+  eddy::parallel::setThreadCount(0);
+}
+BENCHMARK(BM_ThermalScalars)
+    ->ArgNames({"scalars", "threads"})
+    ->Args({0, 2})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace

@@ -283,6 +283,86 @@ TEST_P(ShippedScene, StaysBoundedFor1000Steps) {
 }
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene, ::testing::Values("falling-drop", "vortex-ring", "jet"));
 
+// The heat, smoke and fire scenes do what they are for, and their budgets close over the run.
+struct Plume {
+  double heat = 0, smoke = 0, smokeY = 0, maxFlame = 0;
+};
+Plume measure(const World& w) {
+  Plume p;
+  const Vortons& v = w.vortons();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double s = v.smoke[i] * v.volume[i];
+    p.smoke += s;
+    p.smokeY += s * v.position[i].y;
+    p.maxFlame = std::max(p.maxFlame, double(v.flame[i]));
+  }
+  p.heat = w.stats().thermo.totals.heat;
+  p.smokeY = p.smoke > 0 ? p.smokeY / p.smoke : 0.0;
+  return p;
+}
+void loadScene(World& w, const char* name) {
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/" + name + ".json"));
+}
+
+TEST(ThermalScenes, ThermalRisesAndKeepsItsHeatAndSmoke) {
+  World w;
+  loadScene(w, "thermal");
+  const Plume a = measure(w);
+  for (int n = 0; n < 100; ++n) w.step();
+  const Plume b = measure(w);
+  std::printf(
+      "thermal: smoke centroid %.3f -> %.3f m in %.2f s; heat %.6g -> %.6g J; smoke %.6g -> %.6g kg\n",
+      a.smokeY, b.smokeY, w.stats().time, a.heat, b.heat, a.smoke, b.smoke);
+  EXPECT_GT(b.smokeY - a.smokeY, 0.1);
+  EXPECT_NEAR(b.heat / a.heat, 1.0, 1e-9);  // no source, no cooling: PSE and remeshing conserve it
+  EXPECT_NEAR(b.smoke / a.smoke, 1.0, 1e-9);
+  EXPECT_LE(w.stats().thermo.totals.maxTemperature, 60.0 * 1.05);  // no new hot spots
+}
+
+TEST(ThermalScenes, PlumeRisesFromItsSource) {
+  World w;
+  loadScene(w, "plume");
+  for (int n = 0; n < 150; ++n) w.step();
+  const Plume p = measure(w);
+  std::printf("plume: smoke centroid %.3f m (source at -0.6) after %.2f s, heat %.4g J, %zu vortons\n",
+              p.smokeY, w.stats().time, p.heat, w.vortons().size());
+  EXPECT_GT(p.smokeY, -0.6 + 0.1);
+  EXPECT_GT(w.stats().diagnostics.kineticEnergy, 0.0);
+}
+
+TEST(ThermalScenes, CandleBurnsWithHeatEqualToFuelBurnedTimesHeatOfCombustion) {
+  World w;
+  loadScene(w, "candle");
+  double maxFlame = 0;
+  for (int n = 0; n < 150; ++n) {
+    w.step();
+    maxFlame = std::max(maxFlame, measure(w).maxFlame);
+  }
+  const ThermoStepStats& t = w.stats().thermo;
+  const double H = w.parameters().real("combustion.heat");
+  std::printf("candle: %.3g J released, %.3g kg burned (x H = %.3g J), max flame %.3g W/m^3, %zu burning\n",
+              t.totalHeatReleased, t.totalFuelBurned, t.totalFuelBurned * H, maxFlame, t.burning);
+  EXPECT_GT(t.burning, 0u);
+  EXPECT_GT(maxFlame, 0.0);
+  EXPECT_NEAR(t.totalHeatReleased / (t.totalFuelBurned * H), 1.0, 1e-9);
+  EXPECT_GT(measure(w).smoke, 0.0);
+}
+
+TEST(ThermalScenes, ExplosionBurnsItsFuelAndRisesAsACloud) {
+  World w;
+  loadScene(w, "explosion");
+  const double fuel0 = w.stats().thermo.totals.fuel;
+  for (int n = 0; n < 60; ++n) w.step();
+  const Plume early = measure(w);
+  for (int n = 0; n < 60; ++n) w.step();
+  const Plume late = measure(w);
+  const ThermoStepStats& t = w.stats().thermo;
+  std::printf("explosion: burned %.1f%% of the fuel, smoke centroid %.3f -> %.3f m, t = %.2f s\n",
+              100.0 * t.totalFuelBurned / fuel0, early.smokeY, late.smokeY, w.stats().time);
+  EXPECT_GT(t.totalFuelBurned, 0.9 * fuel0);
+  EXPECT_GT(late.smokeY, early.smokeY + 0.02);
+}
+
 // A run forced unstable (huge dt, no remeshing, no CFL cap) stops at the health check, naming the step and
 // the quantity.
 TEST(Stability, HealthStopFiresOnAnUnstableRun) {

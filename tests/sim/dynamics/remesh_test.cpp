@@ -1,6 +1,7 @@
 // Remeshing with M4': conservation of total strength and of its first and second moments (exact for a
 // kernel reproducing quadratics), identity on particles already on the lattice, the threshold's bookkeeping,
 // and determinism across threads and layouts.
+#include <algorithm>
 #include <cstring>
 #include <random>
 
@@ -67,8 +68,8 @@ TEST(Remesh, ConservesStrengthAndFirstAndSecondMoments) {
   const Vortons in = randomBall(4000, 1);
   Remesher r;
   Vortons out;
-  const RemeshStats st =
-      r.remesh(in, {.spacing = 0.07f, .origin = glm::vec3(0.01f), .dropThreshold = 0.0f}, out);
+  const RemeshStats st = r.remesh(
+      in, {.spacing = 0.07f, .origin = glm::vec3(0.01f), .dropThreshold = 0.0f, .clipScalars = false}, out);
   EXPECT_EQ(st.input, in.size());
   EXPECT_GT(st.kept, in.size() / 2);
   const Moments a = moments(in), b = moments(out);
@@ -160,8 +161,8 @@ TEST(Remesh, FarApartCloudsAndEmptyInput) {
   }
   Remesher r;
   Vortons out;
-  const RemeshStats st =
-      r.remesh(in, {.spacing = 0.1f, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f}, out);
+  const RemeshStats st = r.remesh(
+      in, {.spacing = 0.1f, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f, .clipScalars = false}, out);
   EXPECT_LT(st.nodes, 64 * in.size());
   const Moments a = moments(in), b = moments(out);
   for (int f = 0; f < 6; ++f) EXPECT_NEAR(b.m0[f], a.m0[f], 2e-7 * a.scale[f]);
@@ -192,6 +193,46 @@ TEST(Remesh, RestoreMomentsGivesBackDroppedStrengthImpulseAndMass) {
   EXPECT_LT(glm::length(b.strength - a.strength), 1e-5 * glm::length(a.strength));
   EXPECT_LT(glm::length(b.impulse - a.impulse), 1e-5 * glm::length(a.impulse));
   EXPECT_NEAR(b.mass, a.mass, 1e-5 * std::abs(a.mass));
+}
+
+TEST(Remesh, MakesNoNewExtremaOfTheThermalScalarsAndRestoresTheirContent) {
+  // A hot ball with a sharp edge: M4' alone overshoots there (above the ball's temperature, below zero).
+  Vortons in;
+  const float h = 0.02f;
+  for (int k = -12; k <= 12; ++k)
+    for (int j = -12; j <= 12; ++j)
+      for (int i = -12; i <= 12; ++i) {
+        const glm::vec3 x = h * glm::vec3(float(i) + 0.37f, float(j) + 0.21f, float(k) + 0.43f);
+        in.add(x, glm::vec3(0.0f, 0.0f, 1.0f), h, h * h * h);
+        const bool inside = glm::length(x) < 0.15f;
+        in.temperature.back() = inside ? 50.0 : 0.0;
+        in.fuel.back() = inside ? 0.05 : 0.0;
+        in.smoke.back() = inside ? 0.2 : 0.0;
+      }
+  auto range = [](const std::vector<double>& q) {
+    const auto [lo, hi] = std::minmax_element(q.begin(), q.end());
+    return std::pair<double, double>(*lo, *hi);
+  };
+  Remesher r;
+  Vortons raw, clipped;
+  r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f, .clipScalars = false}, raw);
+  ASSERT_GT(range(raw.temperature).second, 50.0 * (1.0 + 1e-3));  // the overshoot this guards against
+  ASSERT_LT(range(raw.temperature).first, -1e-3);
+  const StrengthMoments before = strengthMoments(in);
+  r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f}, clipped);
+  restoreMoments(clipped, before);
+  for (auto [q, top] : {std::pair{&clipped.temperature, 50.0}, std::pair{&clipped.fuel, 0.05},
+                        std::pair{&clipped.smoke, 0.2}}) {
+    const auto [lo, hi] = range(*q);
+    std::printf("clipped and restored: range [%.3g, %.6g] of [0, %g]\n", lo, hi, top);
+    EXPECT_GE(lo, 0.0);
+    // The restored content is shared in proportion to |q|: at most the clipped fraction above the top.
+    EXPECT_LE(hi, top * (1.0 + 1e-2));
+  }
+  const StrengthMoments after = strengthMoments(clipped);
+  EXPECT_NEAR(after.heat / before.heat, 1.0, 1e-12);
+  EXPECT_NEAR(after.fuel / before.fuel, 1.0, 1e-12);
+  EXPECT_NEAR(after.smoke / before.smoke, 1.0, 1e-12);
 }
 
 TEST(Remesh, CarriesTheAgeOfTheParticles) {

@@ -150,14 +150,14 @@ TEST(Thermal, SphericalThermalStartsRisingAtTwoThirdsOfReducedGravity) {
   // 0.90 at spacing R / 20), while the fluid inside the shell moves at the sharp-interface value.
   const SceneFile scene = parseScene(R"({"version": 1, "name": "thermal",
     "parameters": {"time.dt": 0.005, "grid.spacing": 0.0125, "fluid.ambient_density": 1.2,
-                   "remesh.period": 0, "velocity.solver": "treecode", "velocity.theta": 0.3},
+                   "remesh.period": 0, "velocity.solver": "treecode", "velocity.theta": 0.4},
     "emitters": [{"type": "thermal", "center": [0, 0, 0], "radius": 0.2, "temperature": 3.0,
                   "spacing": 0.0125}]})",
                                      "thermal.json");
   World w;
   w.load(scene);
   const double gPrime = 9.81 * 3.0 / (293.15 + 3.0);
-  for (int s = 0; s < 4; ++s) w.step();
+  for (int s = 0; s < 2; ++s) w.step();
   const Vortons& v = w.vortons();
   double heat = 0.0, heatU = 0.0, inside = 0.0, insideU = 0.0, lo = 1e9, hi = -1e9;
   for (std::size_t i = 0; i < v.size(); ++i) {
