@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <span>
+#include <tuple>
+#include <vector>
 
 #include "engine/error.h"
 #include "engine/export/mesh.h"
@@ -153,6 +155,10 @@ ExportFrame exportFrame(const World& world, const Image* frame) {
   f.time = world.stats().time;
   f.sdf = &world.sdf();
   f.density = &world.density();
+  const FrameView view = world.frameView();
+  f.temperature = view.temperature;
+  f.smoke = view.smoke;
+  f.flame = view.flame;
   f.sdfMaxDistance = world.frameView().sdfMaxDistance;
   f.vortons = &world.vortons();
   f.tracers = &world.tracers();
@@ -196,7 +202,20 @@ void Exporter::exportStep(const ExportFrame& f, Profiler& profiler) {
     density.kind = VdbGrid::Kind::Fog;
     density.unit = "kg/m^3";
     density.description = "density excess over the ambient fluid";
-    const VdbGrid grids[] = {surface, density};
+    std::vector<VdbGrid> grids{surface, density};
+    for (auto [g, name, unit, what] :
+         {std::tuple{f.temperature, "temperature", "K", "temperature above the ambient"},
+          std::tuple{f.smoke, "smoke", "kg/m^3", "soot concentration"},
+          std::tuple{f.flame, "flame", "W/m^3", "heat release rate of combustion"}}) {
+      if (!g) continue;
+      VdbGrid v;
+      v.name = name;
+      v.grid = g;
+      v.kind = VdbGrid::Kind::Fog;
+      v.unit = unit;
+      v.description = what;
+      grids.push_back(v);
+    }
     VdbWriteOptions options;
     options.step = step;
     options.time = f.time;

@@ -45,8 +45,10 @@ struct ExportFrame {
   double time = 0.0;
   const UniformGrid<float>* sdf = nullptr;      // the liquid's signed distance field (mesh, vdb)
   const UniformGrid<float>* density = nullptr;  // the splatted density excess (vdb)
-  float sdfMaxDistance = 0.0f;                  // the SDF's clamp, 0 = unbounded
-  const Vortons* vortons = nullptr;             // particles; null: the particles export writes none
+  // The volume fields (vdb: fog grids temperature, smoke, flame); null when the scene carries none.
+  const UniformGrid<float>*temperature = nullptr, *smoke = nullptr, *flame = nullptr;
+  float sdfMaxDistance = 0.0f;       // the SDF's clamp, 0 = unbounded
+  const Vortons* vortons = nullptr;  // particles; null: the particles export writes none
   const Tracers* tracers = nullptr;
   const Image* frame = nullptr;  // the step's rendered picture (mp4); null: no video frame this step
 };

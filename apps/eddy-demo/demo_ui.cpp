@@ -260,6 +260,9 @@ ExportFrame exportFrameOf(const SimulationFrame& f, const Image* picture) {
   e.time = f.time;
   e.sdf = &f.sdf;
   e.density = &f.density;
+  e.temperature = f.temperature.empty() ? nullptr : &f.temperature;
+  e.smoke = f.smoke.empty() ? nullptr : &f.smoke;
+  e.flame = f.flame.empty() ? nullptr : &f.flame;
   e.sdfMaxDistance = f.sdfMaxDistance;
   if (f.hasParticles) {
     e.vortons = &f.vortons;
@@ -559,7 +562,8 @@ void DemoUi::drawSimulationPanel() {
         {&record_.png, "png", "frame_NNNNN.png: the picture without panels (NNNNN = step)"},
         {&record_.mp4, "mp4", "video.mp4: the same pictures as H.264 video (needs the ffmpeg program)"},
         {&record_.mesh, "mesh", "mesh/surface_NNNNN.ply: the liquid surface as a closed triangle mesh"},
-        {&record_.vdb, "vdb", "vdb/fluid_NNNNN.vdb: OpenVDB surface level set and density fog"},
+        {&record_.vdb, "vdb",
+         "vdb/fluid_NNNNN.vdb: OpenVDB surface level set, density fog (and temperature, smoke, flame)"},
         {&record_.particles, "particles",
          "particles/vortons_NNNNN.ply and tracers_NNNNN.ply: every particle field as PLY points"},
     };

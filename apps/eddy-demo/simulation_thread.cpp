@@ -19,6 +19,11 @@ FrameView SimulationFrame::view() const {
   FrameView f;
   f.sdf = &sdf;
   f.density = &density;
+  auto volume = [](const UniformGrid<float>& g) { return g.empty() ? nullptr : &g; };
+  f.temperature = volume(temperature);
+  f.smoke = volume(smoke);
+  f.flame = volume(flame);
+  f.ambientTemperature = ambientTemperature;
   f.hasSurface = hasSurface;
   f.sdfMaxDistance = sdfMaxDistance;
   f.vortonPositions = vortonPositions;
@@ -171,6 +176,10 @@ void SimulationThread::publish(bool newFrame, double wallMs) {
     const FrameView v = world_->frameView();
     if (v.sdf) f->sdf = *v.sdf;
     if (v.density) f->density = *v.density;
+    if (v.temperature) f->temperature = *v.temperature;
+    if (v.smoke) f->smoke = *v.smoke;
+    if (v.flame) f->flame = *v.flame;
+    f->ambientTemperature = v.ambientTemperature;
     f->hasSurface = v.hasSurface;
     f->sdfMaxDistance = v.sdfMaxDistance;
     f->vortonPositions.assign(v.vortonPositions.begin(), v.vortonPositions.end());

@@ -44,6 +44,9 @@ class World;
 // parameter values.
 struct SimulationFrame {
   UniformGrid<float> sdf, density;
+  // The volume fields (FrameView::temperature, smoke, flame); empty when the World has none.
+  UniformGrid<float> temperature, smoke, flame;
+  float ambientTemperature = 293.15f;
   bool hasSurface = false;
   float sdfMaxDistance = 0.0f;
   std::vector<glm::vec3> vortonPositions;

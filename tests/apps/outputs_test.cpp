@@ -274,6 +274,24 @@ TEST_F(Outputs, ResumedVideoContinuesTheEarlierOne) {
   expectNoTemporaryFiles(split);
 }
 
+// A scene with heat, smoke and fire adds its volume fields to the VDB, and its particles carry them.
+TEST_F(Outputs, VdbOfAFireHoldsTemperatureSmokeAndFlameGrids) {
+  const std::string scene = write("fire.json", R"({"version": 1, "name": "fire",
+    "parameters": {"time.dt": 0.005, "fluid.ambient_density": 1.2, "grid.spacing": 0.04},
+    "emitters": [{"type": "explosion", "center": [0, 0, 0], "radius": 0.1, "fuel": 0.03, "temperature": 400,
+                  "smoke": 0.01, "spacing": 0.04, "halo": 1}]})");
+  const std::string run = out("fire");
+  Result r = eddy("run " + scene + " --steps 1 --frames-every 0 --export vdb,particles --quiet --out " + run);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string vdb = bytesOf(run + "/vdb/fluid_00001.vdb");
+  for (const char* grid : {"surface", "density", "temperature", "smoke", "flame"})
+    EXPECT_NE(vdb.find(grid), std::string::npos) << "no grid named " << grid;
+  const std::string ply = bytesOf(run + "/particles/vortons_00001.ply");
+  for (const char* field :
+       {"property float temperature", "property float fuel", "property float smoke", "property float flame"})
+    EXPECT_NE(ply.find(field), std::string::npos) << field;
+}
+
 TEST_F(Outputs, ExportOfAnSdfFileWritesMeshAndVdb) {
   // An exact sphere SDF of radius 0.3 on a 40^3 grid of spacing 0.02, written as .npy by hand.
   const int n = 40;
