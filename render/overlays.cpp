@@ -194,16 +194,19 @@ void Overlays::upload(const FrameView& frame, const RenderSettings& s) {
   }
   fill(lines_, staging_);
 
-  const UniformGrid<float>* field = s.slice == SliceField::Density ? frame.density
-                                    : s.slice == SliceField::Sdf   ? frame.sdf
-                                                                   : nullptr;
+  const UniformGrid<float>* field = s.slice == SliceField::Density       ? frame.density
+                                    : s.slice == SliceField::Sdf         ? frame.sdf
+                                    : s.slice == SliceField::Temperature ? frame.temperature
+                                    : s.slice == SliceField::Smoke       ? frame.smoke
+                                    : s.slice == SliceField::Flame       ? frame.flame
+                                                                         : nullptr;
   if (usable(field)) {
     sliceField_ = s.slice;
     sliceGeometry_ = field->geometry();
     float lo = s.sliceMin, hi = s.sliceMax;
     if (lo == 0.0f && hi == 0.0f) {
-      // Automatic: density over its [min, max]; distance symmetric about 0 (white = the surface), up to the
-      // SDF's clamp when it has one.
+      // Automatic: density, temperature (K above ambient), smoke and flame over their [min, max]; distance
+      // symmetric about 0 (white = the surface), up to the SDF's clamp when it has one.
       const auto [mn, mx] = std::minmax_element(field->values().begin(), field->values().end());
       if (s.slice == SliceField::Sdf) {
         hi = frame.sdfMaxDistance > 0.0f ? frame.sdfMaxDistance : std::max(std::abs(*mn), std::abs(*mx));

@@ -1,8 +1,8 @@
 // Overlays: the debug layers drawn over the raymarched picture in extra GL passes, each a RenderSettings
-// toggle: vortons (round points coloured by |omega|), tracers (points), an axis-aligned density or SDF slice
-// with a colour bar, velocity arrows on the slice plane and the grid bounds. GL through glad only (works in
-// an OSMesa context and a GLFW window); same lifetime rules as Raymarcher, which owns one. No depth test:
-// overlays show through the liquid, which is translucent anyway.
+// toggle: vortons (round points coloured by |omega|), tracers (points), an axis-aligned slice of the density,
+// SDF, temperature, smoke or flame grid with a colour bar, velocity arrows on the slice plane and the grid
+// bounds. GL through glad only (works in an OSMesa context and a GLFW window); same lifetime rules as
+// Raymarcher, which owns one. No depth test: overlays show through the liquid, which is translucent anyway.
 #pragma once
 
 #include <memory>
@@ -34,7 +34,7 @@ class Overlays {
   Overlays& operator=(const Overlays&) = delete;
 
   // Copies what the enabled toggles need (only those): vertex buffers for points and lines, the slice field
-  // into a 3D texture. Missing data (no vortons, null density or velocity) just draws nothing.
+  // into a 3D texture. Missing data (no vortons, a null sliced field or velocity) just draws nothing.
   void upload(const FrameView& frame, const RenderSettings& settings);
   // Draws the enabled, uploaded overlays into the bound framebuffer's viewport (0, 0, width, height).
   void draw(const Camera& camera, const RenderSettings& settings, int width, int height);

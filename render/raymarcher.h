@@ -1,7 +1,8 @@
-// Raymarcher: draws a FrameView's liquid surface (sphere tracing its SDF) with sky and ground into the
-// currently bound framebuffer. Context-agnostic: it calls GL only through glad, so an OSMesa context and a
-// GLFW window drive the same shader. Construct, upload and draw with the same GL context current (functions
-// loaded by loadGlFunctions); destroy it while that context is still current.
+// Raymarcher: draws a FrameView's liquid surface (sphere tracing its SDF) and its smoke and fire volumes (a
+// single-scattering march in the same pass) with sky and ground into the currently bound framebuffer.
+// Context-agnostic: it calls GL only through glad, so an OSMesa context and a GLFW window drive the same
+// shader. Construct, upload and draw with the same GL context current (functions loaded by loadGlFunctions);
+// destroy it while that context is still current.
 #pragma once
 
 #include <algorithm>
@@ -34,8 +35,16 @@ class Raymarcher {
   // Also fills a texture of the lattice gradients around the surface (normals) and measures the field's
   // Lipschitz bound there (the step scale). Overlay data is left as it was.
   void uploadSdf(const FrameView& frame);
-  // uploadSdf plus what the enabled overlays of `settings` need (points, slice field, arrows, bounds). Call
-  // again when the overlay toggles change, or the new overlays have no data yet.
+  // Takes frame.smoke, temperature and flame (those not null, on one lattice: a grid whose geometry differs
+  // from the first one's is ignored): temperature and flame into GL_R32F 3D textures (reallocated only when
+  // the shape changes), each field reduced to maxima over blocks of 4^3 cells, from which every draw finds
+  // the box where the volume can contribute under its settings, and the smoke inside its non-zero box kept
+  // for the draw, which puts it in a GL_RG32F texture together with its transmittance to the sun (computed
+  // again only when the smoke, the sun's direction or the extinction changed). Null fields are not drawn, and
+  // with none the volume code is not even in the shader. Cost: one scan and at most one copy per field.
+  void uploadVolumes(const FrameView& frame);
+  // uploadSdf, uploadVolumes and what the enabled overlays of `settings` need (points, slice field, arrows,
+  // bounds). Call again when the overlay toggles change, or the new overlays have no data yet.
   void upload(const FrameView& frame, const RenderSettings& settings);
 
   // Draws one frame into viewport (0, 0, width, height) of the bound framebuffer; aspect is width/height:
@@ -56,17 +65,32 @@ class Raymarcher {
   struct Program;  // one compiled shader variant and its uniform locations
   // Shader passes (EDDY_PASS): everything in one, or the shaded view split into background and liquid pixels.
   static constexpr int kAllPass = 0, kBackgroundPass = 1, kLiquidPass = 2;
-  // The variant for a view, a pass and the switches that remove shader work (compiled in, see raymarch.frag).
-  const Program& program(const RenderSettings& settings, int pass);
+  // The variant for a view, a pass and the switches that remove shader work (compiled in, see raymarch.frag);
+  // `volume`: bit 0 smoke, bit 1 fire, bit 2 flame-weighted fire (shaded view only).
+  const Program& program(const RenderSettings& settings, int pass, int volume = 0);
   // Pixel rectangle [x0, x1) x [y0, y1) (GL's bottom-up rows) that holds the traced box's image; false when
   // it is off screen. The whole frame when the box reaches behind the eye.
   bool screenRectangle(const Camera& camera, int width, int height, int& x0, int& y0, int& x1, int& y1) const;
   void drawScene(const Camera& camera, const RenderSettings& settings, int width, int height);
   void uploadGradients(const UniformGrid<float>& grid, glm::ivec3 lo, glm::ivec3 hi);
+  struct VolumePlan;
   void drawPass(const Program& program, const Camera& camera, const RenderSettings& settings, int width,
-                int height);
+                int height, const VolumePlan& volume);
 
-  std::array<std::unique_ptr<Program>, 96> programs_;
+  // The volume work a frame with `settings` needs (compile-time switches of the shaded variant) and the world
+  // box it is marched in; all false when there is nothing to draw.
+  struct VolumePlan {
+    bool smoke = false, fire = false, flame = false;
+    glm::vec3 min{0.0f}, max{0.0f};
+  };
+  VolumePlan planVolume(const RenderSettings& settings) const;
+  // Transmittance to the sun through the smoke at every lattice point of the smoke's box (smokeTexture_),
+  // recomputed only when the smoke, the sun's direction or the extinction changed since the last time.
+  void updateLight(const RenderSettings& settings);
+  void setVolumeUniforms(const Program& program, const RenderSettings& settings,
+                         const VolumePlan& plan) const;
+
+  std::array<std::unique_ptr<Program>, 96 * 8> programs_;
   unsigned vertexArray_ = 0, texture_ = 0, gradTexture_ = 0;
   std::unique_ptr<Overlays> overlays_;
   std::vector<glm::vec4> gradients_;    // staging for the gradient texture (RGBA32F: llvmpipe's fast path)
@@ -76,6 +100,32 @@ class Raymarcher {
   GridGeometry geometry_;
   glm::vec3 activeMin_{0.0f}, activeMax_{0.0f};  // world box around the surface: where rays are traced
   bool hasSurface_ = false;
+
+  // Volumes. One field's upload state: its texture, the shape allocated there, and the maxima of the field
+  // over blocks of kBlock^3 cells (block b covers lattice points kBlock*b ... kBlock*(b+1), shared faces
+  // included, so the trilinear field in its cells never exceeds the block's maximum).
+  static constexpr int kBlock = 4;
+  struct VolumeField {
+    unsigned texture = 0;  // GL_R32F over the lattice; none for the smoke (it rides in smokeTexture_)
+    GridShape allocated;
+    bool present = false;
+    std::vector<float> blockMax;
+  };
+  VolumeField smoke_, temperature_, flame_;
+  GridGeometry volumeGeometry_;
+  glm::ivec3 blocks_{0};                // block counts per axis
+  float ambientTemperature_ = 293.15f;  // K
+  // The smoke over the lattice box smokeLo_ + [0, smokeSize_), padded by a zero point on each side (for the
+  // sun's transmittance), and the optical depth to the sun there; staging_: smoke and transmittance
+  // interleaved for the texture.
+  std::vector<float> smokeBox_, depth_, staging_;
+  glm::ivec3 smokeLo_{0}, smokeSize_{0};
+  // GL_RG32F over the smoke's box: the smoke (r) and its transmittance to the sun (g), one fetch per step.
+  unsigned smokeTexture_ = 0, blackbodyTexture_ = 0;
+  glm::ivec3 smokeTextureSize_{1};  // shape allocated in smokeTexture_
+  bool lightValid_ = false;  // smokeTexture_ holds smokeBox_ and its transmittance for lightSun_, lightSigma_
+  glm::vec3 lightSun_{0.0f};
+  float lightSigma_ = 0.0f;
 };
 
 }  // namespace eddy

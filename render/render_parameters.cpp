@@ -21,8 +21,12 @@ const Choices<NormalFilter>& normalFilters() {
   return t;
 }
 const Choices<SliceField>& sliceFields() {
-  static const Choices<SliceField> t(
-      "render.slice", {{"off", SliceField::Off}, {"density", SliceField::Density}, {"sdf", SliceField::Sdf}});
+  static const Choices<SliceField> t("render.slice", {{"off", SliceField::Off},
+                                                      {"density", SliceField::Density},
+                                                      {"sdf", SliceField::Sdf},
+                                                      {"temperature", SliceField::Temperature},
+                                                      {"smoke", SliceField::Smoke},
+                                                      {"flame", SliceField::Flame}});
   return t;
 }
 const Choices<int>& axes() {
@@ -62,6 +66,33 @@ const ParameterBindings<RenderSettings>& renderBindings() {
           .vec3("render.sun_color", &S::sunColor, 0.0, 100.0, "", "Linear radiance of the sun.")
           .vec3("render.sky_zenith", &S::skyZenith, 0.0, 10.0, "", "Linear RGB of the sky straight up.")
           .vec3("render.sky_horizon", &S::skyHorizon, 0.0, 10.0, "", "Linear RGB of the sky at the horizon.")
+          // Volumes (smoke and fire).
+          .flag("render.volumes", &S::volumes,
+                "Draw the frame's smoke and fire fields (marched with the liquid); off: the surface only.")
+          .real("render.smoke_extinction", &S::smokeExtinction, 0.0, 1e7, "m^2/kg",
+                "Extinction per unit smoke concentration (sigma_t = this * smoke); soot ~8700.")
+          .real("render.smoke_albedo", &S::smokeAlbedo, 0.0, 1.0, "",
+                "Single-scattering albedo of smoke; 0 absorbs only (black smoke).")
+          .vec3("render.smoke_color", &S::smokeColor, 0.0, 1.0, "",
+                "Linear RGB multiplying the smoke's albedo per channel.")
+          .real("render.smoke_anisotropy", &S::smokeAnisotropy, -0.95, 0.95, "",
+                "Henyey-Greenstein g of sunlight scattered by smoke; 0 isotropic, > 0 forward.")
+          .real("render.volume_step", &S::volumeStep, 0.05, 16.0, "cells",
+                "Step of the volume march along a ray, in grid cells.")
+          .integer("render.max_volume_steps", &S::maxVolumeSteps, 1, 4096, "steps",
+                   "Step cap of a ray's volume march (longer paths take longer steps).")
+          .real("render.fire_intensity", &S::fireIntensity, 0.0, 1e6, "1/m",
+                "Emitted radiance per metre of hot path at T = visible + scale (sun-lit scene's units).")
+          .real("render.fire_visible_temperature", &S::fireVisibleTemperature, 0.0, 1e5, "K",
+                "Absolute temperature below which nothing glows (Draper point 798 K).")
+          .real("render.fire_temperature_scale", &S::fireTemperatureScale, 1e-3, 1e5, "K",
+                "Temperature excess over the visible one where the emission law gives 1.")
+          .real("render.fire_exponent", &S::fireExponent, 0.0, 16.0, "",
+                "Emission grows as (excess / scale)^exponent (4: Stefan-Boltzmann-like).")
+          .real("render.fire_flame_weight", &S::fireFlameWeight, 0.0, 1.0, "",
+                "How much the flame grid gates emission; 0 ignores it, 1 only burning regions glow.")
+          .real("render.fire_flame_reference", &S::fireFlameReference, 1e-6, 1e12, "W/m^3",
+                "Heat release rate where the flame weight saturates.")
           // Output and cost.
           .real("render.exposure", &S::exposure, 1e-3, 100.0, "", "Multiplies radiance before tone mapping.")
           .integer("render.max_steps", &S::maxSteps, 1, 4096, "steps",
@@ -86,7 +117,9 @@ const ParameterBindings<RenderSettings>& renderBindings() {
           .real("render.tracer_point_size", &S::tracerPointSize, 1.0, 64.0, "px", "Size of a tracer point.")
           .vec3("render.tracer_color", &S::tracerColor, 0.0, 1.0, "", "Linear RGB of the tracers.")
           .choice("render.slice", &S::slice, sliceFields(),
-                  "An axis-aligned slice through the density or the signed distance, colour mapped.")
+                  "An axis-aligned slice through the density, signed distance, temperature (K above "
+                  "ambient), smoke "
+                  "or flame field, colour mapped.")
           .choice("render.slice_axis", &S::sliceAxis, axes(), "Normal of the slice plane.")
           .real("render.slice_position", &S::slicePosition, 0.0, 1.0, "",
                 "Where along the slice axis, as a fraction of the grid's extent.")

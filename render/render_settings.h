@@ -25,6 +25,9 @@ enum class SliceField {
   Off,
   Density,  // FrameView::density, sequential colour map (viridis-like) over [sliceMin, sliceMax]
   Sdf,      // FrameView::sdf, diverging colour map (blue inside, white at 0, red outside), symmetric range
+  Temperature,  // FrameView::temperature (K above ambient), sequential map over [sliceMin, sliceMax]
+  Smoke,        // FrameView::smoke (kg/m^3), sequential map
+  Flame,        // FrameView::flame (W/m^3), sequential map
 };
 
 struct RenderSettings {
@@ -51,6 +54,33 @@ struct RenderSettings {
   glm::vec3 sunColor{2.6f, 2.45f, 2.2f};      // linear radiance of the sun light, >= 0
   glm::vec3 skyZenith{0.10f, 0.24f, 0.62f};   // linear RGB straight up
   glm::vec3 skyHorizon{0.55f, 0.65f, 0.80f};  // linear RGB at the horizon
+
+  // Volumes: smoke and fire from FrameView::smoke, temperature and flame, marched along each primary ray in
+  // the same pass as the liquid, front to back, up to the liquid's surface or the ground (model:
+  // render/README.md, "Volumes"). Radiance is in the same linear units as the sunlit scene, so `exposure`
+  // scales smoke and fire like everything else and the tone map rolls bright flame cores off towards white;
+  // fireIntensity sets how bright fire is relative to the sun, exposure how bright the whole picture is.
+  // Draw the volume fields a frame carries; false (or no fields): the surface-only picture.
+  bool volumes = true;
+  // Extinction per unit smoke concentration: sigma_t = smokeExtinction * smoke (1/m). Default: the mass
+  // extinction coefficient of flame soot (~8.7 m^2/g). m^2/kg, [0, 1e7].
+  float smokeExtinction = 8700.0f;
+  float smokeAlbedo = 0.6f;  // single-scattering albedo sigma_s / sigma_t, [0, 1]; 0: pure absorber
+  glm::vec3 smokeColor{1.0f, 1.0f, 1.0f};  // linear RGB multiplying the albedo per channel, each in [0, 1]
+  float smokeAnisotropy = 0.0f;  // Henyey-Greenstein g of the sun's in-scattering, [-0.95, 0.95]; 0 isotropic
+  float volumeStep = 1.0f;       // march step along the ray, in grid cells, [0.05, 16]
+  int maxVolumeSteps = 192;  // step cap of a ray's volume march, [1, 4096]; longer paths take longer steps
+  // Fire: emission per unit path length = fireIntensity * ((T - fireVisibleTemperature) /
+  // fireTemperatureScale)^fireExponent * blackbodyColor(T) for absolute T = ambient + temperature grid above
+  // the visible temperature, 0 below; attenuated by the smoke in front of it.
+  float fireIntensity = 10.0f;            // linear radiance per metre of path at T = visible + scale, >= 0
+  float fireVisibleTemperature = 798.0f;  // K, [0, 1e5]; no glow at or below (Draper point: 798 K)
+  float fireTemperatureScale = 1000.0f;   // K, (0, 1e5]: the temperature excess where the law gives 1
+  float fireExponent = 4.0f;  // growth of brightness with temperature, [0, 16] (4: Stefan-Boltzmann-like)
+  // How much FrameView::flame gates emission, [0, 1]: the weight is (1 - w) + w * min(flame / reference, 1),
+  // so 0 ignores the flame grid and 1 lets only burning regions glow.
+  float fireFlameWeight = 0.0f;
+  float fireFlameReference = 1.0e6f;  // heat release rate where the flame weight saturates, W/m^3, > 0
 
   // Output and cost.
   float exposure = 1.0f;  // multiplies linear radiance before tone mapping, > 0

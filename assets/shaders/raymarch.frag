@@ -7,7 +7,9 @@
 // code behind a uniform `if` still costs. Switches that remove work are therefore compile-time variants, which
 // the host defines after the #version line: EDDY_VIEW (RenderView: 0 shaded, 1 mask, 2 normals, 3 steps),
 // EDDY_REFRACTION and EDDY_GROUND_SHADOW (0/1), EDDY_PASS (below), EDDY_NORMALS (NormalFilter: 0 trilinear,
-// 1 tricubic B-spline). And each expensive piece has one call site.
+// 1 tricubic B-spline), and the volume switches EDDY_SMOKE, EDDY_FIRE, EDDY_FLAME (0/1; shaded view only). With
+// all three 0 the volume code is not compiled at all: the surface-only picture is exactly what it was before
+// volumes existed. And each expensive piece has one call site.
 #ifndef EDDY_VIEW
 #define EDDY_VIEW 0
 #endif
@@ -19,6 +21,15 @@
 #endif
 #ifndef EDDY_NORMALS
 #define EDDY_NORMALS 1
+#endif
+#ifndef EDDY_SMOKE
+#define EDDY_SMOKE 0
+#endif
+#ifndef EDDY_FIRE
+#define EDDY_FIRE 0
+#endif
+#ifndef EDDY_FLAME
+#define EDDY_FLAME 0  // only with EDDY_FIRE
 #endif
 #ifndef EDDY_PASS
 #define EDDY_PASS 0  // 0: every pixel; 1: background only (liquid pixels discarded); 2: liquid only
@@ -70,6 +81,44 @@ uniform vec3 uSunDir;  // normalised, towards the sun
 uniform vec3 uSunColor;
 uniform vec3 uSkyZenith;
 uniform vec3 uSkyHorizon;
+
+#if EDDY_SMOKE || EDDY_FIRE
+// Volume fields, all on one lattice. The march runs over [uVolMin, uVolMax], the world box of the cells where
+// some field can contribute; temperature and flame are GL_R32F 3D textures over the whole lattice:
+// volTex = world * uVolTexScale + uVolTexOffset.
+uniform vec3 uVolMin;
+uniform vec3 uVolMax;
+uniform vec3 uVolTexScale;
+uniform vec3 uVolTexOffset;
+uniform float uVolStep;  // world length of a step
+uniform int uVolMaxSteps;
+#endif
+#if EDDY_SMOKE
+// Smoke concentration (r) and the transmittance from each lattice point to the sun through the smoke (g), one
+// GL_RG32F fetch for both, over the lattice box that holds the smoke:
+// smokeTex = world * uSmokeScale + uSmokeOffset.
+uniform sampler3D uSmoke;
+uniform vec3 uSmokeScale;
+uniform vec3 uSmokeOffset;
+uniform float uSmokeExtinction;  // sigma_t per unit concentration
+uniform vec3 uSmokeAlbedo;       // albedo * smoke colour, per channel
+uniform float uPhaseG;           // Henyey-Greenstein g
+#endif
+#if EDDY_FIRE
+uniform sampler3D uTemperature;    // K above ambient
+uniform sampler1D uBlackbody;      // linear sRGB, max channel 1, over u linear in 1/T (render/blackbody.h)
+uniform vec2 uBlackbodyMap;        // u = uBlackbodyMap.x - uBlackbodyMap.y / T, at texel centres
+uniform float uAmbientTemperature; // K
+uniform float uFireVisible;        // K
+uniform float uFireInvScale;       // 1/K
+uniform float uFireExponent;
+uniform float uFireIntensity;      // radiance per world unit of path
+#endif
+#if EDDY_FLAME
+uniform sampler3D uFlame;          // heat release rate per volume
+uniform float uFlameWeight;
+uniform float uFlameInvReference;
+#endif
 
 uniform float uExposure;
 uniform int uMaxSteps;
@@ -237,6 +286,66 @@ void refractThrough(vec3 p, vec3 rd, vec3 n, out vec3 exitP, out vec3 exitDir, o
   transmittance = exp2(-uSigma * t);
 }
 
+#if EDDY_SMOKE || EDDY_FIRE
+// Single-scattering volume march from ro along rd up to tEnd (the liquid's surface, the ground, or far), front to
+// back: returns the radiance the volume adds plus its transmittance times `behind`, the radiance arriving from
+// beyond tEnd. The interval inside the volume box is cut into equal steps of about uVolStep (at most
+// uVolMaxSteps, longer ones then), each sampled at its midpoint, so a uniform medium integrates exactly. Per step
+// of length dt with sigma = uSmokeExtinction * smoke: transmittance exp(-sigma dt) (Beer-Lambert); in-scattered
+// radiance albedo * (sun * phase * sunTransmittance + ambient) weighted by (1 - exp(-sigma dt)); emission e
+// (radiance per unit length) weighted by (1 - exp(-sigma dt)) / sigma, its own attenuation within the step.
+vec3 marchVolume(vec3 ro, vec3 rd, float tEnd, vec3 behind) {
+  vec3 safeRd = mix(rd, vec3(1e-9), lessThan(abs(rd), vec3(1e-9)));
+  vec3 inv = 1.0 / safeRd;
+  vec3 t0 = (uVolMin - ro) * inv, t1 = (uVolMax - ro) * inv;
+  vec3 tn = min(t0, t1), tf = max(t0, t1);
+  float near = max(max(tn.x, tn.y), max(tn.z, 0.0)), far = min(min(min(tf.x, tf.y), tf.z), tEnd);
+  int n = far > near ? min(int(ceil((far - near) / uVolStep)), uVolMaxSteps) : 0;
+  float dt = (far - near) / float(max(n, 1));
+  vec3 radiance = vec3(0.0);
+  float transmittance = 1.0;
+  // Sample positions move by a fixed texture-space step: one add per step instead of a world-to-texture map.
+  vec3 first = ro + rd * (near + 0.5 * dt), advance = rd * dt;
+#if EDDY_SMOKE
+  // Henyey-Greenstein phase of light from the sun scattered towards the eye (cos = dot(rd, sun)): per pixel, as
+  // are the source's two parts, J = sunPart * sunTransmittance + ambientPart.
+  float g = uPhaseG, cosTheta = dot(rd, uSunDir), denom = 1.0 + g * g - 2.0 * g * cosTheta;
+  vec3 sunPart = uSmokeAlbedo * uSunColor * ((1.0 - g * g) / (4.0 * kPi * denom * sqrt(denom)));
+  vec3 ambientPart = uSmokeAlbedo * ambientLight();
+  vec3 smokeTc = first * uSmokeScale + uSmokeOffset, smokeStep = advance * uSmokeScale;
+  float opticalStep = -uSmokeExtinction * dt * 1.44269504;  // exp(-sigma dt) = exp2(smoke * opticalStep)
+#endif
+#if EDDY_FIRE
+  vec3 tc = first * uVolTexScale + uVolTexOffset, tcStep = advance * uVolTexScale;
+#endif
+  for (int i = 0; i < n; ++i) {
+    float stepT = 1.0, sigma = 0.0;
+#if EDDY_SMOKE
+    vec2 smoke = texture(uSmoke, smokeTc).rg;
+    smokeTc += smokeStep;
+    stepT = exp2(smoke.r * opticalStep);
+    sigma = uSmokeExtinction * smoke.r;
+    radiance += (transmittance * (1.0 - stepT)) * (sunPart * smoke.g + ambientPart);
+#endif
+#if EDDY_FIRE
+    float kelvin = uAmbientTemperature + texture(uTemperature, tc).r;
+    float excess = (kelvin - uFireVisible) * uFireInvScale;
+    float glow = excess > 0.0 ? uFireIntensity * pow(excess, uFireExponent) : 0.0;
+#if EDDY_FLAME
+    glow *= (1.0 - uFlameWeight) + uFlameWeight * clamp(texture(uFlame, tc).r * uFlameInvReference, 0.0, 1.0);
+#endif
+    tc += tcStep;
+    vec3 color = texture(uBlackbody, uBlackbodyMap.x - uBlackbodyMap.y / max(kelvin, 1.0)).rgb;
+    float path = sigma * dt > 1e-3 ? (1.0 - stepT) / sigma : dt * (1.0 - 0.5 * sigma * dt);
+    radiance += (transmittance * glow * path) * color;
+#endif
+    transmittance *= stepT;
+    if (transmittance < 1e-4) break;  // nothing behind shows any more
+  }
+  return radiance + transmittance * behind;
+}
+#endif
+
 vec3 heat(float x) {  // blue -> green -> red
   x = clamp(x, 0.0, 1.0);
   return clamp(vec3(2.0 * x - 0.5, 1.0 - abs(2.0 * x - 1.0) * 1.5 + 0.5, 1.5 - 2.0 * x), 0.0, 1.0);
@@ -310,6 +419,11 @@ void main() {
     }
     vec3 c = surface + throughWeight * environment(throughRo, throughRd, hit ? kBentSpread : 1.0,
                                                    !hit && EDDY_GROUND_SHADOW != 0);
+#if EDDY_SMOKE || EDDY_FIRE
+    // The volume in front of what the ray meets: the liquid's surface, else the ground, else the sky.
+    float tEnd = hit ? tHit : (groundHit(uEye, rd, tGround) ? tGround : 1e30);
+    c = marchVolume(uEye, rd, tEnd, c);
+#endif
     fragColor = vec4(toneMap(c), 1.0);
   }
 #endif

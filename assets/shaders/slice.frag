@@ -1,6 +1,6 @@
 #version 330 core
-// Colour-mapped field on a slice plane (uMode 0: trilinear sample of the 3D texture, the same basis as
-// UniformGrid::sample) or the colour bar (uMode 1: the map over the interpolated coordinate). colormap()
+// Colour-mapped field on a slice plane (uMode 0: trilinear sample of the 3D texture of whichever grid is sliced
+// -- density, SDF, temperature, smoke or flame -- the same basis as UniformGrid::sample) or the colour bar (uMode 1: the map over the interpolated coordinate). colormap()
 // comes from colormap.glsl, which the host inserts after the #version line.
 in vec3 vWorld;
 in float vValue;

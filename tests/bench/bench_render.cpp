@@ -1,5 +1,6 @@
 // Frame time of OffscreenRenderer (upload + raymarch + read-back) and SDF upload alone, for a 128^3 blob SDF
-// seen like the default scene, after a warm-up frame (the first pays the shader JIT). llvmpipe uses
+// seen like the default scene, after a warm-up frame (the first pays the shader JIT); and the same frame with
+// a 128^3 smoke plume (and fire) on the SDF's lattice against the surface-only one. llvmpipe uses
 // LP_NUM_THREADS threads: 2 unless the environment says otherwise.
 #include <benchmark/benchmark.h>
 
@@ -40,6 +41,35 @@ const UniformGrid<float>& blobSdf() {
     return sdf;
   }();
   return grid;
+}
+
+// A smoke plume rising beside the blob on the same 128^3 lattice: a Gaussian column (soot up to 1e-3 kg/m^3,
+// optical depth ~1-3 across at the default extinction) whose radius grows with height, rippled, zero beyond
+// 0.4 m of its axis so the march box is a part of the grid (about a third of the frame); and a hot core at
+// its foot (up to 1700 K above ambient) for the fire variant.
+struct Plume {
+  UniformGrid<float> smoke, temperature;
+};
+const Plume& plume() {
+  static const Plume p = [] {
+    Plume out{UniformGrid<float>(blobSdf().geometry()), UniformGrid<float>(blobSdf().geometry())};
+    const int n = blobSdf().nx();
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const glm::vec3 q = out.smoke.position(i, j, k);
+          const float r = std::hypot(q.x + 0.55f, q.z + 0.2f), width = 0.1f + 0.1f * (q.y + 1.0f);
+          const float ripple =
+              1.0f + 0.4f * std::sin(9.0f * q.y + 5.0f * q.x) * std::cos(7.0f * q.z - 3.0f * q.y);
+          const float rise = std::clamp((q.y + 0.75f) / 0.2f, 0.0f, 1.0f);
+          const float c = 1e-3f * rise * ripple * std::exp(-(r * r) / (width * width));
+          out.smoke.at(i, j, k) = r < 0.4f ? c : 0.0f;
+          const float foot = (q.y + 0.7f) / 0.15f;
+          out.temperature.at(i, j, k) = 1700.0f * std::exp(-(r * r) / 0.01f - foot * foot);
+        }
+    return out;
+  }();
+  return p;
 }
 
 FrameView blobFrame() {
@@ -101,6 +131,41 @@ BENCHMARK(BM_RenderFrame)
     ->Args({1280, 720, 1, 0})
     ->Args({640, 360, 0, 1})
     ->Args({1280, 720, 0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// The default 640x360 frame of the blob with the plume's smoke (volume 1), smoke and fire (2), or neither (0,
+// the surface-only frame of the same SDF, for the ratio); step4 is the volume step in quarter cells.
+void BM_RenderVolume(benchmark::State& state) {
+  RenderSettings settings;
+  settings.volumeStep = float(state.range(1)) / 4.0f;
+  FrameView frame = blobFrame();
+  if (state.range(0) >= 1) frame.smoke = &plume().smoke;
+  if (state.range(0) >= 2) frame.temperature = &plume().temperature;
+  const Camera camera;
+  OffscreenRenderer& r = renderer();
+  r.render(frame, camera, settings);
+  double upload = 0.0, draw = 0.0;
+  const double cpuStart = processCpuMs();
+  for (auto _ : state) {
+    Image image = r.render(frame, camera, settings);
+    benchmark::DoNotOptimize(image.rgba.data());
+    upload += r.lastTimings().uploadMs;
+    draw += r.lastTimings().drawMs;
+  }
+  const double n = double(state.iterations());
+  state.counters["cpu_ms"] = (processCpuMs() - cpuStart) / n;
+  state.counters["upload_ms"] = upload / n;
+  state.counters["draw_ms"] = draw / n;
+}
+BENCHMARK(BM_RenderVolume)
+    ->ArgNames({"volume", "step4"})
+    ->Args({0, 4})
+    ->Args({1, 4})
+    ->Args({2, 4})
+    ->Args({1, 6})
+    ->Args({1, 8})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
