@@ -2,6 +2,7 @@
 // conservation, the fuel-to-heat exchange, and the added-mass acceleration of a spherical thermal.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -177,10 +178,42 @@ TEST(Thermal, SphericalThermalStartsRisingAtTwoThirdsOfReducedGravity) {
       << "inner half accelerates at " << insideU / inside / t << " m/s^2, (2/3) g' = " << expected;
   EXPECT_LT((hi - lo) / (insideU / inside), 0.02) << "the inside does not move as one";
   const double centroid = heatU / heat / t / expected;
-  std::printf("inner half %.4f of (2/3) g', spread %.4f; heat centroid %.4f\n",
-              insideU / inside / t / expected, (hi - lo) / (insideU / inside), centroid);
-  EXPECT_GT(centroid, 0.85) << "heat centroid at " << centroid << " of (2/3) g'";
-  EXPECT_LT(centroid, 1.0);
+  // The same theory for the profile the simulation holds: superposing uniform balls (each moves its inside at
+  // (2/3) g' t and its dipole integrates to zero over any shell outside it), the heat-weighted velocity of a
+  // buoyancy profile b(s) is (2/3) (g / T) t int (-db/ds) W(s) ds / W(inf), W(s) the heat inside radius s.
+  // b is the splatted temperature grid the baroclinic term differentiates, W comes from the vortons.
+  const UniformGrid<float>& grid = *w.frameView().temperature;
+  std::vector<double> radii;
+  std::vector<std::pair<double, double>> heatAt;  // (|x|, T V)
+  for (std::size_t i = 0; i < v.size(); ++i)
+    heatAt.emplace_back(glm::length(v.position[i]), v.temperature[i] * v.volume[i]);
+  std::sort(heatAt.begin(), heatAt.end());
+  const glm::vec3 directions[] = {{1, 0, 0},   {-1, 0, 0},  {0, 1, 0},   {0, -1, 0},  {0, 0, 1},
+                                  {0, 0, -1},  {1, 1, 1},   {-1, 1, 1},  {1, -1, 1},  {1, 1, -1},
+                                  {-1, -1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, -1}};
+  auto profile = [&](double r) {
+    double sum = 0.0;
+    for (const glm::vec3& d : directions) sum += grid.sample(float(r) * glm::normalize(d));
+    return sum / std::size(directions);
+  };
+  const double ds = 0.001;
+  double integral = 0.0, within = 0.0;
+  std::size_t next = 0;
+  for (double r = ds; r < 0.3; r += ds) {
+    while (next < heatAt.size() && heatAt[next].first < r) within += heatAt[next++].second;
+    integral += (profile(r - ds) - profile(r)) * within;
+  }
+  const double predicted = integral / (3.0 * heat);
+  std::printf(
+      "inner half %.4f of (2/3) g', spread %.4f; heat centroid %.4f, predicted for the splatted profile "
+      "%.4f\n",
+      insideU / inside / t / expected, (hi - lo) / (insideU / inside), centroid, predicted);
+  // What the profile theory leaves out: the vortons' velocity kernel smooths the sheet once more (core radius
+  // = the spacing), which lowers the mean of the lagging shell further.
+  EXPECT_LT(centroid, predicted);
+  EXPECT_NEAR(centroid / predicted, 1.0, 0.10)
+      << "heat centroid at " << centroid << " of (2/3) g', theory for "
+      << "the splatted profile " << predicted;
 }
 
 TEST(ThermoInput, RejectsIgnitionAtOrBelowAmbientNegativeDiffusivityAndUnknownFields) {
