@@ -164,6 +164,10 @@ SceneFile parseScene(const std::string& text, const std::string& path) {
     if (!o->is_object()) throw InputError(describe(path, "outputs", "expected an object"));
     s.outputs = *o;
   }
+  if (auto* b = r.raw("bodies")) {
+    if (!b->is_array()) throw InputError(describe(path, "bodies", "expected an array of body objects"));
+    s.bodies = *b;
+  }
   r.finish();
   return s;
 }
@@ -199,6 +203,7 @@ nlohmann::json toJson(const SceneFile& s) {
   j["camera"] = s.camera;
   j["render"] = s.render;
   if (!s.outputs.empty()) j["outputs"] = s.outputs;
+  if (!s.bodies.empty()) j["bodies"] = s.bodies;
   return j;
 }
 

@@ -65,6 +65,7 @@ struct SceneFile {
   nlohmann::json camera = nlohmann::json::object();
   nlohmann::json render = nlohmann::json::object();
   nlohmann::json outputs = nlohmann::json::object();  // exports of `eddy run` (apps/eddy/exports.h)
+  nlohmann::json bodies = nlohmann::json::array();    // solid walls the fluid meets (sim/bodies/walls.h)
 };
 
 // Reads and checks the top level. Throws InputError for a missing file, a file over kMaxSceneBytes,

@@ -29,7 +29,8 @@ glm::vec3 toVec(const std::array<double, 3>& a, double s) {
 
 }  // namespace
 
-Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velocity, float ambientDensity) {
+Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velocity, float ambientDensity,
+                               const glm::vec3* wallPoint) {
   const Sums s = parallel::reduce(
       std::size_t(0), v.size(), Sums{},
       [&](std::size_t b, std::size_t e) {
@@ -85,6 +86,7 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
   // |c| |sum omega x u V|.
   glm::dvec3 c(0.0);
   if (s.weight > 0) c = glm::dvec3(s.weighted[0], s.weighted[1], s.weighted[2]) / s.weight;
+  if (wallPoint) c = glm::dvec3(*wallPoint);
   d.kineticEnergy =
       double(ambientDensity) * (s.energy - glm::dot(c, glm::dvec3(s.lamb[0], s.lamb[1], s.lamb[2])));
   d.enstrophy = s.enstrophy;

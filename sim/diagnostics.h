@@ -22,7 +22,12 @@ struct Diagnostics {
 };
 
 // Ordered, deterministic reductions over vortons; `velocity` is u at each vorton (for the energy).
-Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velocity, float ambientDensity);
+// `wallPoint`: a point on the scene's plane wall, when there is one. The energy of the half-space flow is
+// then taken about it: the vortons and their images form an unbounded field whose energy is twice the real
+// half's, and for the real half sum omega x u V is normal to the wall (the force on it), so the energy about
+// any point of the plane is exact, and about the vorticity centroid it is not.
+Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velocity, float ambientDensity,
+                               const glm::vec3* wallPoint = nullptr);
 
 // Volume where sdf < 0, with each point's cell counted fractionally by a linear ramp over one cell width.
 double liquidVolume(const UniformGrid<float>& sdf);

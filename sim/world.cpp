@@ -11,6 +11,7 @@
 #include "sim/stages/operations_stage.h"
 #include "sim/stages/remesh_stage.h"
 #include "sim/stages/surface_stage.h"
+#include "sim/bodies/walls_stage.h"
 #include "sim/thermo/thermo_stages.h"
 
 namespace eddy {
@@ -23,6 +24,8 @@ World::World() {
   auto diagnostics = std::make_unique<DiagnosticsStage>();
   auto health = std::make_unique<HealthStage>();
   auto buoyancy = std::make_unique<BuoyancyStage>();
+  auto walls = std::make_unique<WallsStage>();
+  walls_ = walls.get();
   buoyancy_ = buoyancy.get();
   surface_ = surface.get();
   velocityStage_ = velocity.get();
@@ -33,6 +36,7 @@ World::World() {
   pipeline_.push_back(std::make_unique<HeatStage>());
   pipeline_.push_back(std::make_unique<OperationsStage>(ops_));
   pipeline_.push_back(std::make_unique<RemeshStage>());
+  pipeline_.push_back(std::move(walls));
   pipeline_.push_back(std::move(buoyancy));
   pipeline_.push_back(std::move(surface));
   pipeline_.push_back(std::move(velocity));
@@ -50,6 +54,7 @@ void World::declareParameters(ParameterSet& p) {
   HeatStage::thermoBindings().declare(p);
   HeatStage::combustionBindings().declare(p);
   RemeshStage::bindings().declare(p);
+  WallsStage::bindings().declare(p);
   HealthStage::bindings().declare(p);
   SurfaceStage::bindings().declare(p);
 }
@@ -70,6 +75,10 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   params_.setAll(scene.parameters, scene.path, "parameters");
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
   HeatStage::validate(params_, scene.path);
+  const std::optional<Plane> wall = readWalls(scene.bodies, scene.path);
+  velocityField_.setWall(wall);
+  walls_->setWall(wall);
+  diagnostics_->setWall(wall);
   Vortons v;
   const float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
   ops_.load(scene.operations, scene.path, seed, budget_);
@@ -119,6 +128,7 @@ void World::rebuildDerived() {
   profiler_.beginFrame();
   configure();
   StepContext context{profiler_};
+  walls_->run(state_, context);
   buoyancy_->run(state_, context);
   surface_->run(state_, context);
   velocityStage_->run(state_, context);

@@ -3,8 +3,10 @@
 //   integrate (Runge-Kutta step of vortons and tracers, CFL-capped; first same as last) -> diffusion (PSE)
 //   -> heat (cooling, combustion, thermal expansion) -> operations (emitters, kills, the domain's sponge)
 //   -> remesh (every remesh.period steps: M4', the solenoidal projection, the moment-restoring drop)
-//   -> buoyancy (each vorton's buoyant density from its heat and soot) -> surface (splat density and the
-//   volume fields at x_{n+1}, identify, fill the SDF) -> velocity (u, grad u at x_{n+1}) -> diagnostics
+//   -> walls (particles back on the fluid side of the scene's wall; its images act in every velocity
+//   evaluation) -> buoyancy (each vorton's buoyant density from its heat and soot) -> surface (splat density
+//   and the volume fields at x_{n+1}, identify, fill the SDF) -> velocity (u, grad u at x_{n+1}) ->
+//   diagnostics
 //   -> health (energy budget, stability checks).
 // Each stage declares its own parameters (World::declareParameters collects them) and reads them at the
 // start of every step, so edits take effect on the next one. A non-finite value stops the step with
@@ -36,6 +38,7 @@ class SurfaceStage;
 class DiagnosticsStage;
 class HealthStage;
 class BuoyancyStage;
+class WallsStage;
 
 class World {
  public:
@@ -106,6 +109,7 @@ class World {
   DiagnosticsStage* diagnostics_ = nullptr;
   HealthStage* health_ = nullptr;
   BuoyancyStage* buoyancy_ = nullptr;
+  WallsStage* walls_ = nullptr;
 };
 
 }  // namespace eddy

@@ -16,7 +16,8 @@ void DiagnosticsStage::configure(const ParameterSet& p) {
 void DiagnosticsStage::run(SimState& state, StepContext& context) {
   auto scope = context.profiler.scope("diagnostics");
   StepStats& stats = state.stats;
-  stats.diagnostics = computeDiagnostics(state.vortons, state.velocity, ambientDensity_);
+  stats.diagnostics =
+      computeDiagnostics(state.vortons, state.velocity, ambientDensity_, wall_ ? &wall_->point : nullptr);
   stats.liquidVolume = liquidVolume(state.sdf);
   const float h = state.density.spacing();
   double mass = 0.0;

@@ -5,6 +5,9 @@
 // stats.gridMass, stats.thermo.totals, tracers.density, vorticityMagnitude. Profiler row: diagnostics.
 #pragma once
 
+#include <optional>
+
+#include "sim/bodies/walls.h"
 #include "sim/stage.h"
 #include "sim/thermo/thermo.h"
 
@@ -15,9 +18,12 @@ class DiagnosticsStage final : public Stage {
   const char* name() const override { return "diagnostics"; }
   void configure(const ParameterSet& p) override;
   void run(SimState& state, StepContext& context) override;
+  // The scene's wall: the kinetic energy is then the half-space flow's (sim/diagnostics.h).
+  void setWall(const std::optional<Plane>& wall) { wall_ = wall; }
 
  private:
   float ambientDensity_ = 1000.0f;
+  std::optional<Plane> wall_;
   ThermoSettings thermo_;
 };
 

@@ -59,12 +59,18 @@ void VelocityField::configure(const ParameterSet& p) {
   solver_->configure(settings_.options());
 }
 
+const Vortons& VelocityField::withWall(const Vortons& sources) {
+  if (!wall_) return sources;
+  withImages(sources, *wall_, imaged_);
+  return imaged_;
+}
+
 void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<glm::vec3>& u,
                               std::vector<glm::mat3>& g, Profiler& profiler, std::int64_t step) {
   auto scope = profiler.scope("velocity");
   u.resize(sources.size());
   g.resize(sources.size());
-  solver_->computeVelocity(sources, sources.position, u, g);
+  solver_->computeVelocity(withWall(sources), sources.position, u, g);
   latticeAtVortons_ = isState;
   if (isState) stale_ = false;
   checkFinite(u, "velocity", step);
@@ -73,7 +79,7 @@ void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<
 void VelocityField::atPoints(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> out,
                              Profiler& profiler) {
   auto scope = profiler.scope("tracers");
-  solver_->computeVelocity(sources, at, out);
+  solver_->computeVelocity(withWall(sources), at, out);
   latticeAtVortons_ = false;
 }
 
@@ -137,12 +143,12 @@ void VelocityField::fillTracerGrid(const Vortons& vortons, std::span<const glm::
       farSolver_->setStencil(4);  // M4': the grid is sampled trilinearly; 3x cheaper, same error here
       farSolver_->configure(o);
       farVelocity_.resize(farPoints_.size());
-      farSolver_->computeVelocity(vortons, farPoints_, farVelocity_);
+      farSolver_->computeVelocity(withWall(vortons), farPoints_, farVelocity_);
       for (std::size_t i = 0, o2 = 0; i < count; ++i)
         if (!covered_[i]) out[i] = farVelocity_[o2++];
     }
   } else {
-    solver_->computeVelocity(vortons, gridPoints_, grid.values());
+    solver_->computeVelocity(withWall(vortons), gridPoints_, grid.values());
   }
   checkFinite(grid.values(), "tracers", step);
 }

@@ -16,6 +16,7 @@
 #include "engine/parameter_bindings.h"
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
+#include "sim/bodies/walls.h"
 #include "sim/stage.h"
 #include "sim/velocity/velocity_solver.h"
 #include "sim/vortons.h"
@@ -42,6 +43,15 @@ class VelocityField {
 
   // Reads velocity.*; a changed velocity.solver replaces the solver (and invalidates the cached state).
   void configure(const ParameterSet& p);
+  // A wall (sim/bodies/walls.h): from now on every evaluation adds the sources' mirror images, so the field
+  // has no normal velocity on the plane. nullopt: unbounded fluid.
+  void setWall(const std::optional<Plane>& wall) {
+    if (wall.has_value() != wall_.has_value() ||
+        (wall && (wall->point != wall_->point || wall->normal != wall_->normal)))
+      stale_ = true;
+    wall_ = wall;
+  }
+  const std::optional<Plane>& wall() const { return wall_; }
   // Whether the state's cached velocity was computed by the current solver for `count` vortons.
   bool current(std::size_t count, std::size_t cached) const { return solver_ && !stale_ && cached == count; }
   // u and grad u induced by `sources` at their own positions. `isState`: the sources are the state's own
@@ -65,6 +75,10 @@ class VelocityField {
   std::unique_ptr<PoissonSolver> farSolver_;  // poisson only: the tracer grid points off the main lattice
   std::vector<glm::vec3> gridPoints_, farPoints_, farVelocity_;
   std::vector<std::uint8_t> covered_;
+  std::optional<Plane> wall_;
+  Vortons imaged_;  // the sources with their mirror images, when there is a wall
+  // `sources`, or them and their images when there is a wall.
+  const Vortons& withWall(const Vortons& sources);
 };
 
 }  // namespace eddy

@@ -97,8 +97,9 @@ TEST_F(Cli, RunWritesFramesStatsAndSummaryWithTheDocumentedFields) {
   EXPECT_TRUE(summary["stages"][0].contains("mean_ms"));
   // The step's stages, in the order World runs them.
   const std::vector<std::string> pipeline = summary["pipeline"];
-  EXPECT_EQ(pipeline, (std::vector<std::string>{"integrate", "diffusion", "heat", "operations", "remesh",
-                                                "buoyancy", "surface", "velocity", "diagnostics", "health"}));
+  EXPECT_EQ(pipeline,
+            (std::vector<std::string>{"integrate", "diffusion", "heat", "operations", "remesh", "walls",
+                                      "buoyancy", "surface", "velocity", "diagnostics", "health"}));
 }
 
 TEST_F(Cli, SetOverridesAndSeedAreApplied) {

@@ -363,6 +363,91 @@ TEST(ThermalScenes, ExplosionBurnsItsFuelAndRisesAsACloud) {
   EXPECT_GT(late.smokeY, early.smokeY + 0.02);
 }
 
+// A ring driven onto an impermeable, free-slip wall (images, no wall vorticity): it expands and slows as it
+// nears the wall and never rebounds (Walker et al. 1987's inviscid limit; the rebound needs the secondary
+// ring that no-slip makes). Tracers never end behind the wall.
+TEST(Walls, RingApproachingAFreeSlipWallExpandsSlowsAndNeverRebounds) {
+  World w;
+  loadScene(w, "ring-hits-wall");
+  auto ring = [](const World& w) {  // |omega| V-weighted height and radius about the axis
+    const Vortons& v = w.vortons();
+    double s = 0, y = 0, r = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double q = glm::length(v.vorticity[i]) * v.volume[i];
+      s += q;
+      y += q * v.position[i].y;
+      r += q * std::hypot(v.position[i].x, v.position[i].z);
+    }
+    return std::pair<double, double>(y / s, r / s);
+  };
+  const auto [y0, r0] = ring(w);
+  const double e0 = w.stats().diagnostics.kineticEnergy;
+  double lastY = y0, lowest = y0, firstSpeed = 0, lastSpeed = 0, maxRise = 0, eNear = 0;
+  std::size_t behind = 0;
+  const int steps = 250;
+  for (int n = 1; n <= steps; ++n) {
+    w.step();
+    const auto [y, r] = ring(w);
+    const double speed = (lastY - y) / w.stats().dt;
+    if (n == 5) firstSpeed = speed;
+    // The energy while the core is resolved: until it comes within two core radii (0.12 m) of the wall.
+    if (eNear == 0 && y < 0.12) eNear = w.stats().diagnostics.kineticEnergy;
+    lastSpeed = speed;
+    maxRise = std::max(maxRise, y - lowest);
+    lowest = std::min(lowest, y);
+    lastY = y;
+    for (const glm::vec3& x : w.tracers().position) behind += x.y < 0.0f ? 1 : 0;
+    for (const glm::vec3& x : w.vortons().position) behind += x.y < 0.0f ? 1 : 0;
+  }
+  const auto [y1, r1] = ring(w);
+  const double e1 = w.stats().diagnostics.kineticEnergy;
+  std::printf(
+      "ring at a free-slip wall: height %.3f -> %.3f m, radius %.3f -> %.3f m, approach speed %.3f -> "
+      "%.3f m/s, largest rise %.2e m, energy %.4g -> %.4g J at two core radii from the wall -> %.4g J, %zu "
+      "tracers, %zu particles behind the wall in %d steps\n",
+      y0, y1, r0, r1, firstSpeed, lastSpeed, maxRise, e0, eNear, e1, w.tracers().size(), behind, steps);
+  // Inviscid: the half-space energy (about the plane) is conserved while the core is resolved. Pressed onto
+  // the wall the stretched core (omega ~ R) thins below the remesh lattice and the energy drifts up.
+  ASSERT_GT(eNear, 0.0);
+  EXPECT_NEAR(eNear / e0, 1.0, 0.03);
+  EXPECT_GT(r1, 1.5 * r0);                 // expands
+  EXPECT_LT(lastSpeed, 0.3 * firstSpeed);  // slows
+  EXPECT_LT(maxRise, 0.01 * r0);           // never rebounds
+  EXPECT_GT(y1, 0.0);
+  EXPECT_EQ(behind, 0u);
+}
+
+TEST(Walls, DropLandsOnTheGroundAndSpreads) {
+  World w;
+  loadScene(w, "drop-on-ground");
+  auto spread = [](const World& w) {  // mass-weighted height and horizontal radius of gyration
+    const Vortons& v = w.vortons();
+    double m = 0, y = 0, r2 = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double q = std::max(0.0f, v.densityExcess[i]) * v.volume[i];
+      m += q;
+      y += q * v.position[i].y;
+      r2 += q * (v.position[i].x * v.position[i].x + v.position[i].z * v.position[i].z);
+    }
+    return std::pair<double, double>(y / m, std::sqrt(r2 / m));
+  };
+  const auto [y0, g0] = spread(w);
+  double lowestVorton = 1e9;
+  for (int n = 0; n < 160; ++n) {
+    w.step();
+    for (const glm::vec3& x : w.vortons().position) lowestVorton = std::min(lowestVorton, double(x.y));
+  }
+  const auto [y1, g1] = spread(w);
+  std::printf(
+      "drop on the ground: mass height %.3f -> %.3f m, horizontal gyration radius %.3f -> %.3f m at t = "
+      "%.2f s, lowest vorton %.4f m (ground -0.3)\n",
+      y0, y1, g0, g1, w.stats().time, lowestVorton);
+  EXPECT_LT(y1, y0 - 0.4);  // it fell onto the ground
+  EXPECT_GT(y1, -0.3);      // and stays above it
+  EXPECT_GT(g1, 1.5 * g0);  // spreading along it
+  EXPECT_GE(lowestVorton, -0.3);
+}
+
 // A run forced unstable (huge dt, no remeshing, no CFL cap) stops at the health check, naming the step and
 // the quantity.
 TEST(Stability, HealthStopFiresOnAnUnstableRun) {

@@ -43,7 +43,7 @@ double variance(const Vortons& v) {
 TEST(Heat, GaussianBlobSpreadsAsTheHeatKernelAndConservesHeat) {
   const float h = 0.02f;
   SimState state;
-  state.vortons = lattice(h, 0.32f, 1.5f * h);
+  state.vortons = lattice(h, 0.26f, 1.5f * h);
   Vortons& v = state.vortons;
   const double s0 = 0.05 * 0.05;
   for (std::size_t i = 0; i < v.size(); ++i)
