@@ -57,7 +57,13 @@ function(eddy_module_root target path)
   eddy_target_flags(${target})
 endfunction()
 if(EDDY_SANITIZE)
-  add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -g)
+  # Line tables are all a sanitizer report's stack needs (file:line per frame); full debug info of the
+  # template-heavy headers (TBB, OpenVDB, GoogleTest, nlohmann-json) made the build much slower for nothing.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -gline-tables-only)
+  else()
+    add_compile_options(-fsanitize=${EDDY_SANITIZE} -fno-omit-frame-pointer -g1)
+  endif()
   add_link_options(-fsanitize=${EDDY_SANITIZE})
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     # Instrumented loops do not vectorize; clang says so for every `omp simd` loop.

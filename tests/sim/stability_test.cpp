@@ -283,6 +283,80 @@ TEST_P(ShippedScene, StaysBoundedFor1000Steps) {
 }
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene, ::testing::Values("falling-drop", "vortex-ring", "jet"));
 
+TEST(Thermal, SphericalThermalStartsRisingAtTwoThirdsOfReducedGravity) {
+  // A uniform ball of light (warm) fluid released from rest: the baroclinic vortex sheet on its surface,
+  // gamma = g' t sin(theta), moves the inside uniformly at (2/3) gamma_max (the added mass of a sphere is
+  // half its displaced mass), so the thermal starts at a = (2/3) g', g' = g (rho0 - rho) / rho0. The
+  // splatted interface is a shell about two splat radii thick, inside which the fluid lags: the heat-weighted
+  // mean over the whole ball approaches (2/3) g' linearly in that thickness over the radius (0.88 of it here,
+  // 0.90 at spacing R / 20), while the fluid inside the shell moves at the sharp-interface value.
+  const SceneFile scene = parseScene(R"({"version": 1, "name": "thermal",
+    "parameters": {"time.dt": 0.005, "grid.spacing": 0.0125, "fluid.ambient_density": 1.2,
+                   "remesh.period": 0, "velocity.solver": "treecode", "velocity.theta": 0.4},
+    "emitters": [{"type": "thermal", "center": [0, 0, 0], "radius": 0.2, "temperature": 3.0,
+                  "spacing": 0.0125}]})",
+                                     "thermal.json");
+  World w;
+  w.load(scene);
+  const double gPrime = 9.81 * 3.0 / (293.15 + 3.0);
+  for (int s = 0; s < 2; ++s) w.step();
+  const Vortons& v = w.vortons();
+  double heat = 0.0, heatU = 0.0, inside = 0.0, insideU = 0.0, lo = 1e9, hi = -1e9;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double q = v.temperature[i] * v.volume[i], u = w.velocity()[i].y;
+    heat += q;
+    heatU += q * u;
+    if (glm::length(v.position[i]) < 0.1f) {
+      inside += 1.0;
+      insideU += u;
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+  }
+  const double t = w.stats().time, expected = 2.0 / 3.0 * gPrime;
+  ASSERT_GT(inside, 1000.0);
+  EXPECT_NEAR(insideU / inside / t / expected, 1.0, 0.03)
+      << "inner half accelerates at " << insideU / inside / t << " m/s^2, (2/3) g' = " << expected;
+  EXPECT_LT((hi - lo) / (insideU / inside), 0.02) << "the inside does not move as one";
+  const double centroid = heatU / heat / t / expected;
+  // The same theory for the profile the simulation holds: superposing uniform balls (each moves its inside at
+  // (2/3) g' t and its dipole integrates to zero over any shell outside it), the heat-weighted velocity of a
+  // buoyancy profile b(s) is (2/3) (g / T) t int (-db/ds) W(s) ds / W(inf), W(s) the heat inside radius s.
+  // b is the splatted temperature grid the baroclinic term differentiates, W comes from the vortons.
+  const UniformGrid<float>& grid = *w.frameView().temperature;
+  std::vector<double> radii;
+  std::vector<std::pair<double, double>> heatAt;  // (|x|, T V)
+  for (std::size_t i = 0; i < v.size(); ++i)
+    heatAt.emplace_back(glm::length(v.position[i]), v.temperature[i] * v.volume[i]);
+  std::sort(heatAt.begin(), heatAt.end());
+  const glm::vec3 directions[] = {{1, 0, 0},   {-1, 0, 0},  {0, 1, 0},   {0, -1, 0},  {0, 0, 1},
+                                  {0, 0, -1},  {1, 1, 1},   {-1, 1, 1},  {1, -1, 1},  {1, 1, -1},
+                                  {-1, -1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, -1}};
+  auto profile = [&](double r) {
+    double sum = 0.0;
+    for (const glm::vec3& d : directions) sum += grid.sample(float(r) * glm::normalize(d));
+    return sum / std::size(directions);
+  };
+  const double ds = 0.001;
+  double integral = 0.0, within = 0.0;
+  std::size_t next = 0;
+  for (double r = ds; r < 0.3; r += ds) {
+    while (next < heatAt.size() && heatAt[next].first < r) within += heatAt[next++].second;
+    integral += (profile(r - ds) - profile(r)) * within;
+  }
+  const double predicted = integral / (3.0 * heat);
+  std::printf(
+      "inner half %.4f of (2/3) g', spread %.4f; heat centroid %.4f, predicted for the splatted profile "
+      "%.4f\n",
+      insideU / inside / t / expected, (hi - lo) / (insideU / inside), centroid, predicted);
+  // What the profile theory leaves out: the vortons' velocity kernel smooths the sheet once more (core radius
+  // = the spacing), which lowers the mean of the lagging shell further.
+  EXPECT_LT(centroid, predicted);
+  EXPECT_NEAR(centroid / predicted, 1.0, 0.10)
+      << "heat centroid at " << centroid << " of (2/3) g', theory for "
+      << "the splatted profile " << predicted;
+}
+
 // The heat, smoke and fire scenes do what they are for, and their budgets close over the run.
 struct Plume {
   double heat = 0, smoke = 0, smokeY = 0, maxFlame = 0;
