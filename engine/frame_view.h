@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <span>
 
+#include <glm/gtc/quaternion.hpp>
 #include <glm/vec3.hpp>
 
 #include "engine/uniform_grid.h"
@@ -16,6 +17,29 @@ struct Camera {
   glm::vec3 target{0.0f, 0.0f, 0.0f};
   glm::vec3 up{0.0f, 1.0f, 0.0f};
   float fovYDegrees = 45.0f;
+};
+
+// A solid body as the renderer sees it: an analytic shape in its own frame (x' = conjugate(orientation) *
+// (x - position)), with the signed distance (positive in the fluid) of sim/bodies/shapes.h. `size` and
+// `thickness` by shape (all in m, already multiplied by the body's scale):
+//   Plane    : the ground; the renderer draws it at render.ground_height, so it skips this entry
+//   Sphere   : size.x = radius
+//   Box      : size = half extents
+//   Capsule  : size.x = radius, size.y = half length of the axis segment (along the body's y)
+//   Cylinder : size.x = radius, size.y = half height (axis along y)
+//   OpenBox  : size = the cavity's half extents, open at +y; walls and floor `thickness` thick outside it
+//   Bowl     : size.x = the inner radius of a hemispherical shell opening to +y, `thickness` thick
+//   Tank     : size = the closed cavity's half extents; walls `thickness` thick outside it
+enum class BodyShape : int { Plane = 0, Sphere, Box, Capsule, Cylinder, OpenBox, Bowl, Tank };
+struct BodyView {
+  BodyShape shape = BodyShape::Sphere;
+  glm::vec3 position{0.0f};
+  glm::quat orientation{1.0f, 0.0f, 0.0f, 0.0f};
+  glm::vec3 size{0.1f};
+  float thickness = 0.0f;
+  glm::vec3 velocity{0.0f};         // of the body's origin (m/s), for the debug overlay
+  glm::vec3 angularVelocity{0.0f};  // rad/s
+  glm::vec3 color{0.6f};            // linear RGB albedo
 };
 
 struct FrameView {
@@ -32,6 +56,7 @@ struct FrameView {
   const UniformGrid<float>* smoke = nullptr;        // soot concentration (kg/m^3)
   const UniformGrid<float>* flame = nullptr;        // reaction heat release rate per volume, W/m^3
   float ambientTemperature = 293.15f;               // K, absolute temperature of the ambient fluid
+  std::span<const BodyView> bodies;                 // the scene's solid bodies (empty: none)
   // Velocity on a lattice (for the velocity-arrow debug overlay); null when the solver keeps none.
   const UniformGrid<glm::vec3>* velocity = nullptr;
   std::int64_t step = 0;

@@ -75,12 +75,14 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   params_.setAll(scene.parameters, scene.path, "parameters");
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
   HeatStage::validate(params_, scene.path);
-  const std::optional<Plane> wall = readWalls(scene.bodies, scene.path);
+  SceneBodies sceneBodies = readBodies(scene.bodies, scene.path);
+  const std::optional<Plane> wall = sceneBodies.plane;
   velocityField_.setWall(wall);
   walls_->setWall(wall);
   diagnostics_->setWall(wall);
   Vortons v;
   const float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
+  loadBodies(std::move(sceneBodies), v, scene.path);
   ops_.load(scene.operations, scene.path, seed, budget_);
   opsJson_ = scene.operations;
   opsFile_ = scene.path;
@@ -102,6 +104,33 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   setVortons(std::move(v));
 }
 
+void World::loadBodies(SceneBodies scene, const Vortons& v, const std::string& file) {
+  float spacing = WallsStage::bindings().read(params_).panelSpacing;
+  if (spacing <= 0.0f) {
+    std::vector<float> r(v.radius.begin(), v.radius.end());
+    if (r.empty()) {
+      spacing = 0.05f;
+    } else {
+      std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+      spacing = r[r.size() / 2];
+    }
+    // At most about 3000 collocation points on any body: its fit is factored at load, O(points^3).
+    for (const Body& b : scene.bodies) {
+      const std::size_t count = sampleSurface(b.geometry, spacing).size();
+      if (count > 3000) spacing *= std::sqrt(float(count) / 3000.0f);
+    }
+  }
+  try {
+    bodies_.load(std::move(scene), spacing);
+  } catch (const InputError& e) {
+    throw InputError(describe(file, "bodies", e.what()), {"walls.panel_spacing"});
+  }
+  initialBodies_ = bodies_.bodies();
+  velocityField_.setBodies(&bodies_);
+  walls_->setBodies(&bodies_);
+  bodyViews_ = bodies_.views();
+}
+
 void World::setVortons(Vortons v) {
   state_.vortons = std::move(v);
   state_.stats = StepStats{};
@@ -115,6 +144,8 @@ void World::reset() {
   Tracers t;
   ops_.emitInitial(v, t);  // re-advances the operations' random streams exactly as load did
   state_.tracers = initialTracers_;
+  bodies_.setStates(initialBodies_);
+  bodyViews_ = bodies_.views();
   setVortons(initial_);
 }
 
@@ -127,6 +158,7 @@ void World::rebuildState() {
 void World::rebuildDerived() {
   profiler_.beginFrame();
   configure();
+  velocityField_.setFreeStream(ops_.wind(ParticleTarget::Vortons));
   StepContext context{profiler_};
   walls_->run(state_, context);
   buoyancy_->run(state_, context);
@@ -140,6 +172,7 @@ void World::step() {
   configure();
   StepContext context{profiler_};
   for (const auto& stage : pipeline_) stage->run(state_, context);
+  if (!bodies_.empty()) bodyViews_ = bodies_.views();
 }
 
 namespace {
@@ -182,6 +215,12 @@ nlohmann::json World::statsJson() const {
   j["heat_released"] = t.totalHeatReleased;
   j["fuel_burned"] = t.totalFuelBurned;
   j["burning"] = t.burning;
+  if (!bodies_.empty()) {
+    nlohmann::json bodies = nlohmann::json::array();
+    for (const Body& b : bodies_.bodies())
+      bodies.push_back({{"name", b.name}, {"position", vec(b.position)}, {"velocity", vec(b.velocity)}});
+    j["bodies"] = bodies;
+  }
   return j;
 }
 
@@ -202,6 +241,7 @@ FrameView World::frameView() const {
   f.smoke = volume(state_.smoke);
   f.flame = volume(state_.flame);
   f.ambientTemperature = float(HeatStage::read(params_).thermo.ambientTemperature);
+  f.bodies = bodyViews_;
   f.step = state_.stats.step;
   f.time = state_.stats.time;
   return f;

@@ -90,6 +90,7 @@ class World {
   void configure();  // every stage reads its parameters
   void rebuildState();
   void rebuildDerived();  // density, SDF, velocity, diagnostics from the particles
+  void loadBodies(SceneBodies scene, const Vortons& v, const std::string& file);
 
   ParameterSet params_;
   Profiler profiler_;
@@ -102,6 +103,9 @@ class World {
   std::string opsFile_;
   std::uint64_t seed_ = 1;
   VelocityField velocityField_;
+  BodySystem bodies_;                // the scene's solid bodies (the plane is kept by the stages)
+  std::vector<Body> initialBodies_;  // their state at load, for reset
+  std::vector<BodyView> bodyViews_;  // what frameView shows of them, refreshed after each step
   std::vector<std::unique_ptr<Stage>> pipeline_;
   // The stages World also runs outside the pipeline (rebuilding the step-0 state) or asks for settings.
   SurfaceStage* surface_ = nullptr;

@@ -21,29 +21,15 @@ glm::vec3 Plane::mirrorVorticity(const glm::vec3& omega) const {
   return 2.0f * glm::dot(omega, normal) * normal - omega;
 }
 
-std::optional<Plane> readWalls(const nlohmann::json& bodies, const std::string& file) {
-  if (!bodies.is_array()) throw InputError(describe(file, "bodies", "expected an array of body objects"));
-  std::optional<Plane> wall;
-  for (std::size_t n = 0; n < bodies.size(); ++n) {
-    const std::string prefix = "bodies[" + std::to_string(n) + "]";
-    FieldReader r(bodies[n], file, prefix);
-    r.text("type", {"plane"});
-    Plane p;
-    p.point = r.vec3("point", -1e4, 1e4, std::nullopt, "m");
-    const glm::vec3 normal = r.vec3("normal", -1.0, 1.0, std::nullopt);
-    if (!(glm::length(normal) > 1e-6f))
-      throw InputError(describe(file, prefix + ".normal", "must not be zero (it points into the fluid)"));
-    p.normal = glm::normalize(normal);
-    p.name = r.text("name", {}, std::string("wall"));
-    r.finish();
-    if (wall) {
-      throw InputError(describe(file, prefix,
-                                "a second plane: one wall per scene (two would need an infinite series of "
-                                "images)"));
-    }
-    wall = p;
-  }
-  return wall;
+Plane readPlane(FieldReader& r, const std::string& prefix) {
+  Plane p;
+  p.point = r.vec3("point", -1e4, 1e4, std::nullopt, "m");
+  const glm::vec3 normal = r.vec3("normal", -1.0, 1.0, std::nullopt);
+  if (!(glm::length(normal) > 1e-6f))
+    throw InputError(describe(r.file(), prefix + ".normal", "must not be zero (it points into the fluid)"));
+  p.normal = glm::normalize(normal);
+  p.name = r.text("name", {}, std::string("wall"));
+  return p;
 }
 
 void withImages(const Vortons& sources, const Plane& plane, Vortons& out) {

@@ -29,9 +29,12 @@ struct Plane {
   glm::vec3 mirrorVorticity(const glm::vec3& omega) const;
 };
 
-// Reads the scene's "bodies"; throws InputError naming the file and "bodies[i].field" for a malformed body,
-// an unknown type, a zero normal, or more than one plane (two walls need an infinite series of images).
-std::optional<Plane> readWalls(const nlohmann::json& bodies, const std::string& file);
+class FieldReader;
+// Reads a plane body's fields ("point", "normal", "name") from `r` (the caller checks "type" and finishes
+// the reader); throws InputError naming `prefix`.normal for a zero normal. The scene's bodies are read by
+// readBodies (sim/bodies/bodies.h), which allows one plane per scene (two walls need an infinite series of
+// images).
+Plane readPlane(FieldReader& r, const std::string& prefix);
 
 // `sources` and their mirror images in `plane`, in that order (2N vortons; the images carry no scalars).
 void withImages(const Vortons& sources, const Plane& plane, Vortons& out);

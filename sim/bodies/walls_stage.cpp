@@ -1,31 +1,52 @@
 #include "sim/bodies/walls_stage.h"
 
 #include "engine/parallel.h"
+#include "sim/stages/vorticity_source.h"
 
 namespace eddy {
 
 const ParameterBindings<WallSettings>& WallsStage::bindings() {
   using S = WallSettings;
-  static const auto b = ParameterBindings<S>().real(
-      "walls.margin", &S::margin, 0.0, 4.0, "core radii",
-      "Closest a vorton may come to the scene's wall, in its core radii (tracers: onto the plane).");
+  static const auto b =
+      ParameterBindings<S>()
+          .real("walls.margin", &S::margin, 0.0, 4.0, "core radii",
+                "Closest a vorton may come to a wall or body, in its core radii (tracers: onto the surface).")
+          .real("walls.panel_spacing", &S::panelSpacing, 0.0, 10.0, "m",
+                "Spacing of the no-through collocation points on the bodies' surfaces; 0 takes the vortons' "
+                "median core radius (coarsened where a body would need more than 3000 points). Read when the "
+                "scene loads.");
   return b;
 }
 
+void WallsStage::configure(const ParameterSet& p) {
+  settings_ = bindings().read(p);
+  const VorticitySettings v = VorticitySource::bindings().read(p);
+  motion_.gravity = v.gravity;
+  motion_.ambientDensity = v.ambientDensity;
+}
+
 void WallsStage::run(SimState& state, StepContext& context) {
-  if (!wall_) return;
+  const bool bodies = bodies_ && !bodies_->empty();
+  if (!wall_ && !bodies) return;
   auto scope = context.profiler.scope("walls");
-  const Plane& p = *wall_;
   Vortons& v = state.vortons;
-  parallel::forEach(
-      0, v.size(),
-      [&](std::size_t i) {
-        const float margin = settings_.margin * v.radius[i];
-        const float d = p.distance(v.position[i]);
-        if (d < margin) v.position[i] += (margin - d) * p.normal;
-      },
-      4096);
-  pushOut(state.tracers.position, p, 0.0f);
+  if (bodies && context.dt > 0.0) bodies_->advance(context.dt, motion_, state.density);
+  if (wall_) {
+    const Plane& p = *wall_;
+    parallel::forEach(
+        0, v.size(),
+        [&](std::size_t i) {
+          const float margin = settings_.margin * v.radius[i];
+          const float d = p.distance(v.position[i]);
+          if (d < margin) v.position[i] += (margin - d) * p.normal;
+        },
+        4096);
+    pushOut(state.tracers.position, p, 0.0f);
+  }
+  if (bodies) {
+    bodies_->pushOut(v.position, [&](std::size_t i) { return settings_.margin * v.radius[i]; });
+    bodies_->pushOut(state.tracers.position, [](std::size_t) { return 0.0f; });
+  }
   checkFinite(v.position, "walls", state.stats.step);
 }
 

@@ -1,35 +1,43 @@
-// The walls stage (after remesh): keeps every vorton and tracer on the fluid side of the scene's wall
-// (sim/bodies/walls.h). A vorton closer than walls.margin core radii (a tracer: behind the plane) is moved
-// along the normal to that distance. Advection cannot take a particle far through the wall (the images make
-// the normal velocity vanish on it); what this catches is the Runge-Kutta step's overshoot near the plane,
-// the remesh lattice's nodes behind it, and emission or expansion that puts particles there.
-// Parameters: walls.margin. Reads: vortons, tracers. Writes: vortons (position), tracers (position).
+// The walls stage (after remesh): moves the kinematic and dynamic bodies over the step, then keeps every
+// vorton and tracer on the fluid side of the scene's plane and bodies (sim/bodies/walls.h,
+// sim/bodies/body_system.h). A vorton closer than walls.margin core radii to a surface (a tracer: inside a
+// solid or behind the plane) is moved along the normal to that distance. Advection cannot take a particle
+// far through a wall (the images and the bodies' sources make the normal velocity vanish there); what this
+// catches is the Runge-Kutta step's overshoot near a surface, the remesh lattice's nodes inside a solid,
+// emission or expansion that puts particles there, and a moving body's sweep.
+// Parameters: walls.margin, walls.panel_spacing (read by the World when it builds the bodies).
+// Reads: vortons, tracers, density. Writes: vortons (position), tracers (position), the bodies' motion.
 // Profiler row: walls.
 #pragma once
 
 #include <optional>
 
 #include "engine/parameter_bindings.h"
+#include "sim/bodies/body_system.h"
 #include "sim/bodies/walls.h"
 #include "sim/stage.h"
 
 namespace eddy {
 
 struct WallSettings {
-  float margin = 0.5f;  // core radii
+  float margin = 0.5f;        // core radii
+  float panelSpacing = 0.0f;  // m; 0 = the vortons' median core radius
 };
 
 class WallsStage final : public Stage {
  public:
   static const ParameterBindings<WallSettings>& bindings();
   const char* name() const override { return "walls"; }
-  void configure(const ParameterSet& p) override { settings_ = bindings().read(p); }
+  void configure(const ParameterSet& p) override;
   void run(SimState& state, StepContext& context) override;
   void setWall(const std::optional<Plane>& wall) { wall_ = wall; }
+  void setBodies(BodySystem* bodies) { bodies_ = bodies; }
 
  private:
   WallSettings settings_;
+  BodyMotionSettings motion_;
   std::optional<Plane> wall_;
+  BodySystem* bodies_ = nullptr;
 };
 
 }  // namespace eddy

@@ -50,7 +50,8 @@ const ParameterBindings<IntegratorSettings>& IntegrateStage::bindings() {
           .choice("time.integrator", &S::stages, schemes(),
                   "Explicit Runge-Kutta scheme: rk2 (midpoint, 2 velocity evaluations) or rk3 (Kutta, 3).")
           .real("time.cfl", &S::cfl, 0.0, 5.0, "",
-                "Courant number: dt <= cfl * min(core radius) / max|u| and dt <= cfl / max|grad u| (the "
+                "Courant number: dt <= cfl * min(core radius) / max(|u|, body surface speed) and dt <= cfl / "
+                "max|grad u| (the "
                 "Lagrangian stability bound); 0 turns the cap off (only to demonstrate an unstable run).")
           .choice("tracers.velocity", &S::tracersDirect, tracerModes(),
                   "How tracers get velocity: grid (the solver fills a velocity grid once per step, sampled "
@@ -73,6 +74,8 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
   Tracers& tracers = state.tracers;
   const std::int64_t step = state.stats.step + 1;
   const std::size_t n = v.size();
+  // The free stream the bodies' no-through condition sees is the vortons' wind.
+  velocity_.setFreeStream(operations_.wind(ParticleTarget::Vortons));
   if (!velocity_.current(n, state.velocity.size()))
     velocity_.atVortons(v, true, state.velocity, state.gradient, context.profiler, step);
   const Tableau& tab = settings_.stages == 3 ? kKutta3 : kMidpoint;
@@ -89,6 +92,11 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
     }
     if (settings_.cfl > 0.0 && maxU > 0.0f) dt = std::min(dt, settings_.cfl * double(minR) / double(maxU));
     if (settings_.cfl > 0.0 && maxG > 0.0f) dt = std::min(dt, settings_.cfl / double(maxG));
+    // A moving body's surface advances at most cfl core radii per step: it cannot sweep past a vorton
+    // that the walls stage would then have to push out across it.
+    const float bodySpeed = velocity_.bodies() ? velocity_.bodies()->maxSurfaceSpeed() : 0.0f;
+    if (settings_.cfl > 0.0 && bodySpeed > 0.0f && n > 0)
+      dt = std::min(dt, settings_.cfl * double(minR) / double(bodySpeed));
     state.strainStep = dt * double(maxG);
   }
   context.dt = dt;

@@ -65,13 +65,34 @@ const Vortons& VelocityField::withWall(const Vortons& sources) {
   return imaged_;
 }
 
+void VelocityField::evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
+                             std::span<glm::mat3> g) {
+  if (!bodies_) {
+    solver_->computeVelocity(sources, at, u, g);
+    return;
+  }
+  // One solve at the targets and the bodies' collocation points together (one tree or one lattice).
+  const std::span<const glm::vec3> colloc = bodies_->collocationPoints();
+  combined_.assign(at.begin(), at.end());
+  combined_.insert(combined_.end(), colloc.begin(), colloc.end());
+  combinedVelocity_.resize(combined_.size());
+  if (!g.empty()) combinedGradient_.resize(combined_.size());
+  solver_->computeVelocity(sources, combined_, combinedVelocity_,
+                           g.empty() ? std::span<glm::mat3>() : std::span<glm::mat3>(combinedGradient_));
+  bodies_->solve(std::span<const glm::vec3>(combinedVelocity_).subspan(at.size()), freeStream_);
+  std::copy_n(combinedVelocity_.begin(), at.size(), u.begin());
+  if (!g.empty()) std::copy_n(combinedGradient_.begin(), at.size(), g.begin());
+  bodies_->addVelocity(std::span<const glm::vec3>(combined_).first(at.size()), u, g);
+}
+
 void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<glm::vec3>& u,
                               std::vector<glm::mat3>& g, Profiler& profiler, std::int64_t step) {
   auto scope = profiler.scope("velocity");
   u.resize(sources.size());
   g.resize(sources.size());
-  solver_->computeVelocity(withWall(sources), sources.position, u, g);
+  evaluate(withWall(sources), sources.position, u, g);
   latticeAtVortons_ = isState;
+  bodiesAtState_ = isState;
   if (isState) stale_ = false;
   checkFinite(u, "velocity", step);
 }
@@ -79,8 +100,9 @@ void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<
 void VelocityField::atPoints(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> out,
                              Profiler& profiler) {
   auto scope = profiler.scope("tracers");
-  solver_->computeVelocity(withWall(sources), at, out);
+  evaluate(withWall(sources), at, out, {});
   latticeAtVortons_ = false;
+  bodiesAtState_ = false;
 }
 
 void VelocityField::fillTracerGrid(const Vortons& vortons, std::span<const glm::vec3> tracers, float h,
@@ -147,8 +169,21 @@ void VelocityField::fillTracerGrid(const Vortons& vortons, std::span<const glm::
       for (std::size_t i = 0, o2 = 0; i < count; ++i)
         if (!covered_[i]) out[i] = farVelocity_[o2++];
     }
+    if (bodies_) {
+      // The bodies' sources as fitted to x_n's vortons (refitted when the last solve was elsewhere).
+      if (!bodiesAtState_) {
+        const std::span<const glm::vec3> colloc = bodies_->collocationPoints();
+        combinedVelocity_.resize(colloc.size());
+        solver_->computeVelocity(withWall(vortons), colloc, combinedVelocity_);
+        bodies_->solve(combinedVelocity_, freeStream_);
+        bodiesAtState_ = true;
+        latticeAtVortons_ = false;
+      }
+      bodies_->addVelocity(gridPoints_, out);
+    }
   } else {
-    solver_->computeVelocity(withWall(vortons), gridPoints_, grid.values());
+    evaluate(withWall(vortons), gridPoints_, grid.values(), {});
+    bodiesAtState_ = true;
   }
   checkFinite(grid.values(), "tracers", step);
 }

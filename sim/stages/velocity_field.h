@@ -16,6 +16,7 @@
 #include "engine/parameter_bindings.h"
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
+#include "sim/bodies/body_system.h"
 #include "sim/bodies/walls.h"
 #include "sim/stage.h"
 #include "sim/velocity/velocity_solver.h"
@@ -52,6 +53,14 @@ class VelocityField {
     wall_ = wall;
   }
   const std::optional<Plane>& wall() const { return wall_; }
+  // Solid bodies (sim/bodies/body_system.h): from now on every evaluation fits their no-through sources to
+  // the vortons' field (and `freeStream`) and adds their flow. nullptr: none.
+  void setBodies(BodySystem* bodies) {
+    bodies_ = bodies && !bodies->empty() ? bodies : nullptr;
+    stale_ = true;
+  }
+  void setFreeStream(const glm::vec3& u) { freeStream_ = u; }
+  const BodySystem* bodies() const { return bodies_; }
   // Whether the state's cached velocity was computed by the current solver for `count` vortons.
   bool current(std::size_t count, std::size_t cached) const { return solver_ && !stale_ && cached == count; }
   // u and grad u induced by `sources` at their own positions. `isState`: the sources are the state's own
@@ -77,6 +86,14 @@ class VelocityField {
   std::vector<std::uint8_t> covered_;
   std::optional<Plane> wall_;
   Vortons imaged_;  // the sources with their mirror images, when there is a wall
+  BodySystem* bodies_ = nullptr;
+  glm::vec3 freeStream_{0.0f};
+  bool bodiesAtState_ = false;  // the bodies' sources were last fitted to the state's vortons
+  std::vector<glm::vec3> combined_, combinedVelocity_;
+  std::vector<glm::mat3> combinedGradient_;
+  // The solver's field of `sources` at `at`, with the bodies' sources fitted to it and added.
+  void evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
+                std::span<glm::mat3> g);
   // `sources`, or them and their images when there is a wall.
   const Vortons& withWall(const Vortons& sources);
 };

@@ -80,7 +80,8 @@ TEST(Walls, BadBodiesNameTheirField) {
   };
   const std::pair<const char*, const char*> cases[] = {
       {R"([{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 0]}])", "bodies[0].normal"},
-      {R"([{"type": "sphere", "point": [0, 0, 0], "normal": [0, 1, 0]}])", "bodies[0].type"},
+      {R"([{"type": "cone", "point": [0, 0, 0], "normal": [0, 1, 0]}])", "bodies[0].type"},
+      {R"([{"type": "sphere", "position": [0, 0, 0]}])", "bodies[0].radius"},
       {R"([{"type": "plane", "point": [0, 0, 0]}])", "bodies[0].normal"},
       {R"([{"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "colour": 1}])", "bodies[0]"},
       {R"([{"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0]},

@@ -1,0 +1,125 @@
+#include "sim/bodies/bodies.h"
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.h"
+#include "engine/scene.h"
+
+namespace eddy {
+
+BodyView Body::view() const {
+  BodyView v;
+  v.shape = geometry.shape;
+  v.position = position;
+  v.orientation = orientation;
+  v.size = geometry.size;
+  v.thickness = geometry.thickness;
+  v.velocity = velocity;
+  v.angularVelocity = angularVelocity;
+  v.color = color;
+  return v;
+}
+
+namespace {
+
+constexpr double kSizeMax = 1e3;  // m
+
+Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix) {
+  Body b;
+  b.geometry.shape = shape;
+  b.name = r.text("name", {}, std::string(shapeName(shape)));
+  b.position = r.vec3("position", -1e4, 1e4, glm::vec3(0.0f), "m");
+  const glm::vec3 deg = r.vec3("rotation", -3600.0, 3600.0, glm::vec3(0.0f), "degrees");
+  const glm::vec3 rad = glm::radians(deg);
+  b.orientation = glm::angleAxis(rad.z, glm::vec3(0, 0, 1)) * glm::angleAxis(rad.y, glm::vec3(0, 1, 0)) *
+                  glm::angleAxis(rad.x, glm::vec3(1, 0, 0));
+  const float scale = float(r.number("scale", 1e-6, 1e6, 1.0));
+  const auto positive = [&](const std::string& key) {
+    // Sizes are read with an open lower bound: zero and negative sizes are refused by name.
+    const double v = r.number(key, -kSizeMax, kSizeMax, std::nullopt, "m");
+    if (!(v > 0.0)) throw InputError(describe(r.file(), r.field(key), "must be > 0 m (allowed (0, 1000])"));
+    return float(v);
+  };
+  const auto positiveVec = [&](const std::string& key) {
+    const glm::vec3 v = r.vec3(key, -kSizeMax, kSizeMax, std::nullopt, "m");
+    if (!(v.x > 0.0f && v.y > 0.0f && v.z > 0.0f))
+      throw InputError(describe(r.file(), r.field(key), "every component must be > 0 m (allowed (0, 1000])"));
+    return v;
+  };
+  switch (shape) {
+    case BodyShape::Sphere:
+      b.geometry.size = glm::vec3(positive("radius"));
+      break;
+    case BodyShape::Box:
+      b.geometry.size = positiveVec("half_extents");
+      break;
+    case BodyShape::Capsule:
+    case BodyShape::Cylinder: {
+      const float radius = positive("radius");
+      b.geometry.size = glm::vec3(radius, positive("half_length"), radius);
+      break;
+    }
+    case BodyShape::OpenBox:
+    case BodyShape::Tank:
+      b.geometry.size = positiveVec("half_extents");
+      b.geometry.thickness = positive("thickness");
+      break;
+    case BodyShape::Bowl: {
+      const float radius = positive("radius");
+      b.geometry.size = glm::vec3(radius);
+      b.geometry.thickness = positive("thickness");
+      break;
+    }
+    case BodyShape::Plane:
+      break;
+  }
+  b.geometry.size *= scale;
+  b.geometry.thickness *= scale;
+  b.color = r.vec3("color", 0.0, 1.0, b.color);
+  const std::string motion = r.text("motion", {"static", "kinematic", "dynamic"}, std::string("static"));
+  if (motion == "kinematic") {
+    b.motion = BodyMotion::Kinematic;
+    b.velocity = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");
+    b.angularVelocity = r.vec3("angular_velocity", -1e3, 1e3, glm::vec3(0.0f), "rad/s");
+  } else if (motion == "dynamic") {
+    b.motion = BodyMotion::Dynamic;
+    if (shape == BodyShape::OpenBox || shape == BodyShape::Bowl || shape == BodyShape::Tank)
+      throw InputError(describe(r.file(), prefix + ".motion",
+                                "a container is static or kinematic (allowed for open_box, bowl, tank: "
+                                "static, kinematic)"));
+    b.density = r.number("density", 1e-3, 1e5, std::nullopt, "kg/m^3");
+    b.velocity = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");
+    b.restitution = float(r.number("restitution", 0.0, 1.0, 0.3));
+  }
+  return b;
+}
+
+}  // namespace
+
+SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file) {
+  if (!bodies.is_array()) throw InputError(describe(file, "bodies", "expected an array of body objects"));
+  SceneBodies out;
+  for (std::size_t n = 0; n < bodies.size(); ++n) {
+    const std::string prefix = "bodies[" + std::to_string(n) + "]";
+    FieldReader r(bodies[n], file, prefix);
+    const std::string type = r.text("type", shapeNames());
+    if (type == "plane") {
+      if (out.plane) {
+        throw InputError(describe(file, prefix,
+                                  "a second plane: one wall per scene (two would need an infinite series of "
+                                  "images)"));
+      }
+      out.plane = readPlane(r, prefix);
+    } else {
+      BodyShape shape = BodyShape::Sphere;
+      for (std::size_t s = 0; s < shapeNames().size(); ++s)
+        if (shapeNames()[s] == type) shape = BodyShape(s);
+      out.bodies.push_back(readBody(r, shape, prefix));
+    }
+    r.finish();
+  }
+  return out;
+}
+
+}  // namespace eddy

@@ -1,0 +1,63 @@
+// The scene's solid bodies: a shape (sim/bodies/shapes.h) placed by position, orientation and scale, and
+// how it moves. From the scene's "bodies" array (the plane is the one body kept apart, sim/bodies/walls.h):
+//   {"type": "sphere" | "box" | "capsule" | "cylinder" | "open_box" | "bowl" | "tank",
+//    "name": "..", "position": [..] (m), "rotation": [..] (degrees about x, then y, then z),
+//    "scale": 1, the shape's dimensions (below), "color": [..] (linear RGB),
+//    "motion": "static" | "kinematic" | "dynamic",
+//    kinematic: "velocity": [..] (m/s), "angular_velocity": [..] (rad/s), both constant;
+//    dynamic: "density" (kg/m^3), "velocity": [..] (its initial value), "restitution" (0..1, contact)}
+// Dimensions: sphere "radius"; box "half_extents"; capsule and cylinder "radius" and "half_length" (along
+// the body's y); open_box and tank "half_extents" of the cavity and "thickness" of the walls; bowl "radius"
+// (inner) and "thickness".
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/vec3.hpp>
+#include <nlohmann/json_fwd.hpp>
+
+#include "sim/bodies/shapes.h"
+#include "sim/bodies/walls.h"
+
+namespace eddy {
+
+enum class BodyMotion { Static, Kinematic, Dynamic };
+
+struct Body {
+  std::string name;
+  ShapeGeometry geometry;  // already scaled
+  glm::vec3 position{0.0f};
+  glm::quat orientation{1.0f, 0.0f, 0.0f, 0.0f};
+  BodyMotion motion = BodyMotion::Static;
+  glm::vec3 velocity{0.0f};         // m/s, of the origin
+  glm::vec3 angularVelocity{0.0f};  // rad/s
+  double density = 1000.0;          // kg/m^3 (dynamic bodies)
+  float restitution = 0.3f;
+  glm::vec3 color{0.55f, 0.5f, 0.45f};
+
+  glm::vec3 toLocal(const glm::vec3& x) const { return glm::conjugate(orientation) * (x - position); }
+  glm::vec3 toWorld(const glm::vec3& p) const { return position + orientation * p; }
+  // Signed distance of world point x from the surface, positive in the fluid (m).
+  float distance(const glm::vec3& x) const { return geometry.distance(toLocal(x)); }
+  glm::vec3 normal(const glm::vec3& x, float h) const { return orientation * geometry.normal(toLocal(x), h); }
+  // Velocity of the body's material at world point x.
+  glm::vec3 pointVelocity(const glm::vec3& x) const {
+    return velocity + glm::cross(angularVelocity, x - position);
+  }
+  double mass() const { return density * geometry.volume(); }
+  BodyView view() const;
+};
+
+struct SceneBodies {
+  std::optional<Plane> plane;
+  std::vector<Body> bodies;
+};
+
+// Reads the scene's "bodies"; throws InputError naming the file and "bodies[i].field" for an unknown type or
+// motion, a zero or negative size, a thickness the shape cannot have, or a second plane.
+SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file);
+
+}  // namespace eddy

@@ -1,0 +1,136 @@
+// The scene's bodies in the flow: no-through on every body surface, particles kept out of the solids, and the
+// bodies' motion.
+//
+// No-through (u . n = U_body . n on each surface) by the method of fundamental solutions (Fairweather &
+// Karageorghis 1998): a potential flow grad(phi) of point sources placed inside each solid, a little below
+// its surface, is added to the vortons' Biot-Savart field. Its strengths are the weighted least-squares fit
+// of the normal velocity the vortons, the free stream and the body's own motion leave on collocation points
+// about one panel spacing apart on the surface, with the net flux held at zero (the solid keeps its
+// volume). The fit's pseudo-inverse depends only on the shape, so it is factored once in the body's frame;
+// each evaluation costs one extra solve of the vortons' field at the collocation points, a matrix-vector
+// product per body, and a direct sum of the sources at the targets. The sources lie inside the solid, so the
+// added field is smooth in the fluid, right up to the surface. Several bodies, and the plane's images of
+// the sources, are coupled by block Gauss-Seidel sweeps. The walls are free-slip: no vorticity is made at
+// them.
+//
+// The same fit gives each body's added-mass tensor (M_jk = -rho0 \oint phi_k n_j dA for unit translations),
+// with which a dynamic body's translation is integrated implicitly (stable for bodies lighter than the
+// fluid), under gravity and the buoyancy of the fluid's density field integrated over the body.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <glm/mat3x3.hpp>
+#include <glm/vec3.hpp>
+
+#include "engine/uniform_grid.h"
+#include "sim/bodies/bodies.h"
+
+namespace eddy {
+
+// The fundamental-solution fit of one body, in its own frame.
+struct BodyBoundary {
+  std::vector<SurfaceSample> collocation;
+  std::vector<glm::vec3> sources;  // inside the solid
+  float regularization = 0.0f;     // the source kernel's core (m), a twentieth of the source spacing
+  // The least-squares pseudo-inverse, sources x collocation, row-major: q = P b for normal velocities b.
+  std::vector<double> pseudoInverse;
+  glm::mat3 addedMass{0.0f};        // per unit fluid density (m^3), body frame
+  std::vector<glm::vec3> interior;  // lattice points inside the solid
+  double interiorWeight = 0.0;      // volume each interior point stands for (m^3)
+
+  // Samples the surface at `spacing`, places the sources, factors the fit. Throws InputError when the
+  // shape yields no surface samples at that spacing.
+  void build(const ShapeGeometry& shape, float spacing, const std::string& name);
+  std::size_t collocationCount() const { return collocation.size(); }
+  // q (sources) for normal-velocity deficits b (collocation).
+  void fit(std::span<const double> b, std::span<double> q) const;
+};
+
+struct BodyMotionSettings {
+  glm::vec3 gravity{0.0f, -9.81f, 0.0f};
+  double ambientDensity = 1000.0;
+};
+
+class BodySystem {
+ public:
+  // Takes the scene's bodies; builds each body's fit at panel spacing `spacing` (m).
+  void load(SceneBodies scene, float spacing);
+  bool empty() const { return bodies_.empty(); }
+  // Puts the bodies back in the given states (positions, velocities; the shapes are the loaded ones).
+  void setStates(const std::vector<Body>& states) {
+    bodies_ = states;
+    refresh();
+  }
+  const std::vector<Body>& bodies() const { return bodies_; }
+  std::vector<Body>& bodies() { return bodies_; }
+  const std::optional<Plane>& plane() const { return plane_; }
+  const BodyBoundary& boundary(std::size_t i) const { return boundaries_[i]; }
+  float spacing() const { return spacing_; }
+
+  // World positions of every body's collocation points, body by body (valid until the bodies move).
+  std::span<const glm::vec3> collocationPoints() const { return collocation_; }
+  // Fits the sources to `u` (the vortons' field, with the plane's images, at collocationPoints()) and the
+  // uniform `freeStream`: afterwards the sum of all three has no normal velocity relative to each body.
+  void solve(std::span<const glm::vec3> u, const glm::vec3& freeStream);
+  // Adds the fitted sources' velocity (and its gradient, when `gradient` is not empty) at `at`.
+  void addVelocity(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
+                   std::span<glm::mat3> gradient = {}) const;
+  // The fitted sources of the last solve (world frame, with their plane images), for tests and exports.
+  std::span<const glm::vec3> sourcePositions() const { return sourcePosition_; }
+  std::span<const double> sourceStrengths() const { return sourceStrength_; }
+
+  // Moves every point closer than margin(i) to a body's surface onto that distance along the normal;
+  // returns how many moved.
+  template <typename Margin>
+  std::size_t pushOut(std::span<glm::vec3> points, Margin margin) const;
+  // Advances kinematic and dynamic bodies over dt; `density` is the fluid's splatted density excess.
+  void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density);
+  // Largest speed of any body's surface (m/s), for the time-step cap.
+  float maxSurfaceSpeed() const;
+  // The fluid's buoyancy on body i: -g times the fluid mass its volume displaces (N).
+  glm::vec3 buoyancy(std::size_t i, const BodyMotionSettings& s, const UniformGrid<float>& density) const;
+  // Body i's added-mass tensor in the world frame (kg).
+  glm::mat3 addedMass(std::size_t i, double ambientDensity) const;
+  std::vector<BodyView> views() const;
+
+ private:
+  void refresh();  // world-frame collocation points after the bodies moved
+  void contact();  // non-penetration with restitution: dynamic bodies against the plane and other bodies
+  std::optional<Plane> plane_;
+  std::vector<Body> bodies_;
+  std::vector<BodyBoundary> boundaries_;
+  float spacing_ = 0.0f;
+  std::vector<glm::vec3> collocation_, collocationNormal_;
+  std::vector<std::size_t> collocationStart_;  // body b's points are [start[b], start[b+1])
+  std::vector<glm::vec3> sourcePosition_;      // every body's sources, then their images in the plane
+  std::vector<double> sourceStrength_;
+  std::vector<float> sourceCore_;
+  std::vector<std::size_t> sourceStart_;
+};
+
+template <typename Margin>
+std::size_t BodySystem::pushOut(std::span<glm::vec3> points, Margin margin) const {
+  std::size_t moved = 0;
+  for (const Body& b : bodies_) {
+    const float reach = glm::length(b.geometry.bounds());
+    const float h = 0.25f * spacing_;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      glm::vec3& x = points[i];
+      const float m = margin(i);
+      if (glm::length(x - b.position) > reach + m) continue;
+      for (int it = 0; it < 3; ++it) {
+        const float d = b.distance(x);
+        if (d >= m) break;
+        x += (m - d) * b.normal(x, h);
+        if (it == 0) ++moved;
+      }
+    }
+  }
+  return moved;
+}
+
+}  // namespace eddy

@@ -1,0 +1,49 @@
+// The solid shapes a body can have, as signed distance functions in the body's own frame (positive in the
+// fluid, negative in the solid, |grad| = 1 near the surface), and a quasi-uniform sampling of their surface.
+// The containers (open box, bowl, tank) are shells whose fluid side includes their inside. The renderer
+// evaluates the same functions in its shader (assets/shaders/raymarch.frag); engine/frame_view.h documents
+// what `size` and `thickness` mean for each shape.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/frame_view.h"
+
+namespace eddy {
+
+struct ShapeGeometry {
+  BodyShape shape = BodyShape::Sphere;
+  glm::vec3 size{0.1f};    // m; see BodyView
+  float thickness = 0.0f;  // m; the containers' walls
+  // Signed distance from the surface at body-frame point p (m), positive outside the solid.
+  float distance(const glm::vec3& p) const;
+  // The outward unit normal (the normalized gradient of `distance`, by central differences of step h).
+  glm::vec3 normal(const glm::vec3& p, float h) const;
+  // Half extents of a box holding the solid, centred on the body's origin (m).
+  glm::vec3 bounds() const;
+  // Volume of the solid (m^3), exact for every shape.
+  double volume() const;
+};
+
+const char* shapeName(BodyShape s);
+// The shape names as scenes write them, BodyShape order: plane, sphere, box, capsule, cylinder, open_box,
+// bowl, tank.
+const std::vector<std::string>& shapeNames();
+
+struct SurfaceSample {
+  glm::vec3 position{0.0f};  // on the surface, body frame
+  glm::vec3 normal{0.0f};    // outward (into the fluid)
+  float area = 0.0f;         // the patch it stands for (m^2)
+};
+
+// Points on the surface about `spacing` apart: the centres of a lattice of that spacing (offset so that no
+// centre lies on an axis-aligned face's plane) that lie within spacing/2 of the surface, projected onto it.
+// A slab of thickness `spacing` about a surface holds area/spacing^2 lattice centres whatever its
+// orientation, so each sample stands for spacing^2 of area; the areas are then scaled so that they sum to
+// the surface's area as measured by the same slab count on a lattice four times finer.
+std::vector<SurfaceSample> sampleSurface(const ShapeGeometry& g, float spacing);
+
+}  // namespace eddy
