@@ -89,8 +89,10 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   seed_ = seed;
   Tracers t;
   ops_.emitInitial(v, t);
-  // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for.
-  health_->setEnergyInjected(ops_.emitsVortons() ||
+  // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for; so do
+  // bodies: the diagnostics' energy is the vorticity's in free space (or in the plane's half-space), which
+  // leaves out the bodies' no-through flow, and moving bodies do work on the fluid.
+  health_->setEnergyInjected(ops_.emitsVortons() || !bodies_.empty() ||
                              std::any_of(v.fuel.begin(), v.fuel.end(), [](double y) { return y > 0.0; }));
   initialTracers_ = t;
   state_.tracers = std::move(t);

@@ -72,7 +72,8 @@ class World {
   const UniformGrid<float>& density() const { return state_.density; }
   const UniformGrid<float>& sdf() const { return state_.sdf; }
   const StepStats& stats() const { return state_.stats; }
-  nlohmann::json statsJson() const;  // one stats.jsonl line
+  const BodySystem& bodies() const { return bodies_; }  // the solid bodies other than the plane
+  nlohmann::json statsJson() const;                     // one stats.jsonl line
   Profiler& profiler() { return profiler_; }
   FrameView frameView() const;
   // The stages of a step, in order (summary.json's "pipeline").

@@ -29,6 +29,7 @@ FrameView SimulationFrame::view() const {
   f.vortonPositions = vortonPositions;
   f.vortonVorticity = vortonVorticity;
   f.tracerPositions = tracerPositions;
+  f.bodies = bodies;
   f.velocity = hasVelocity ? &velocity : nullptr;
   f.step = step;
   f.time = time;
@@ -185,6 +186,7 @@ void SimulationThread::publish(bool newFrame, double wallMs) {
     f->vortonPositions.assign(v.vortonPositions.begin(), v.vortonPositions.end());
     f->vortonVorticity.assign(v.vortonVorticity.begin(), v.vortonVorticity.end());
     f->tracerPositions.assign(v.tracerPositions.begin(), v.tracerPositions.end());
+    f->bodies.assign(v.bodies.begin(), v.bodies.end());
     if (v.velocity) {
       f->velocity = *v.velocity;
       f->hasVelocity = true;

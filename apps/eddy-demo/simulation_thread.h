@@ -52,6 +52,7 @@ struct SimulationFrame {
   std::vector<glm::vec3> vortonPositions;
   std::vector<float> vortonVorticity;
   std::vector<glm::vec3> tracerPositions;
+  std::vector<BodyView> bodies;
   UniformGrid<glm::vec3> velocity;  // the lattice velocity, when the World offers one (hasVelocity)
   bool hasVelocity = false;
   // Every field of the particles (the particles export), filled only while setFullParticles(true) is on.

@@ -7,6 +7,7 @@
 
 #include "engine/error.h"
 #include "engine/parallel.h"
+#include "sim/velocity/target_clones.h"
 
 namespace eddy {
 namespace {
@@ -58,7 +59,9 @@ void choleskySolve(std::vector<double>& a, std::size_t n, std::vector<double>& b
 
 }  // namespace
 
-void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::string& name) {
+void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::string& name,
+                         const Plane* mirror) {
+  imaged = mirror != nullptr;
   collocation = sampleSurface(shape, spacing);
   if (collocation.size() < 12) {
     throw InputError("body '" + name + "': the surface yields " + std::to_string(collocation.size()) +
@@ -90,8 +93,11 @@ void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::s
       0, m,
       [&](std::size_t i) {
         const glm::dvec3 x(collocation[i].position), nn(collocation[i].normal);
-        for (std::size_t j = 0; j < n; ++j)
-          a[i * n + j] = glm::dot(nn, sourceKernel(x, glm::dvec3(sources[j]), regularization));
+        for (std::size_t j = 0; j < n; ++j) {
+          glm::dvec3 k = sourceKernel(x, glm::dvec3(sources[j]), regularization);
+          if (mirror) k += sourceKernel(x, glm::dvec3(mirror->mirror(sources[j])), regularization);
+          a[i * n + j] = glm::dot(nn, k);
+        }
       },
       16);
   // Normal equations, rows weighted by the area each point stands for, plus the zero-net-flux row.
@@ -122,6 +128,8 @@ void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::s
   pseudoInverse.assign(n * m, 0.0);
   for (std::size_t i = 0; i < m; ++i)
     for (std::size_t j = 0; j < n; ++j) pseudoInverse[j * m + i] = rhs[i * n + j];
+
+  buildFarField();
 
   // Added mass per unit density, from the far field of the translating body's sources (Landau & Lifshitz,
   // Fluid Mechanics, section 11): with zero net source the potential is a dipole of moment
@@ -154,6 +162,54 @@ void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::s
   interiorWeight = shape.volume() / double(interior.size());
 }
 
+void BodyBoundary::buildFarField() {
+  // Reach: the sphere about the origin holding every source and collocation point.
+  float reach = 0.0f;
+  for (const glm::vec3& y : sources) reach = std::max(reach, glm::length(y));
+  for (const SurfaceSample& c : collocation) reach = std::max(reach, glm::length(c.position));
+  const auto sphere = [](std::size_t count, float radius) {
+    std::vector<glm::vec3> p(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      const float z = 1.0f - 2.0f * (float(i) + 0.5f) / float(count), r = std::sqrt(1.0f - z * z);
+      const float phi = float(i) * 2.39996323f;  // the golden angle
+      p[i] = radius * glm::vec3(r * std::cos(phi), r * std::sin(phi), z);
+    }
+    return p;
+  };
+  constexpr std::size_t kEquivalent = 96, kCheck = 192;
+  equivalent = sphere(kEquivalent, 1.05f * reach);
+  const std::vector<glm::vec3> check = sphere(kCheck, 2.0f * reach);
+  farRadius = 2.5f * reach;
+  const std::size_t ne = equivalent.size(), nc = check.size(), n = sources.size();
+  auto potential = [](const glm::vec3& x, const glm::vec3& y) {
+    return -1.0 / (kFourPi * double(glm::length(x - y)));
+  };
+  // Normal equations of the potential match on the check sphere, lightly regularized.
+  std::vector<double> k(nc * ne), ktk(ne * ne, 0.0), rhs(n * ne, 0.0);
+  for (std::size_t c = 0; c < nc; ++c)
+    for (std::size_t e = 0; e < ne; ++e) k[c * ne + e] = potential(check[c], equivalent[e]);
+  for (std::size_t r = 0; r < ne; ++r)
+    for (std::size_t c = 0; c < ne; ++c)
+      for (std::size_t i = 0; i < nc; ++i) ktk[r * ne + c] += k[i * ne + r] * k[i * ne + c];
+  double trace = 0.0;
+  for (std::size_t r = 0; r < ne; ++r) trace += ktk[r * ne + r];
+  for (std::size_t r = 0; r < ne; ++r) ktk[r * ne + r] += 1e-12 * trace / double(ne);
+  // Right-hand sides: K^T times the potential of each unit source on the check sphere (one column each).
+  parallel::forEach(
+      0, n,
+      [&](std::size_t j) {
+        for (std::size_t i = 0; i < nc; ++i) {
+          const double f = potential(check[i], sources[j]);
+          for (std::size_t e = 0; e < ne; ++e) rhs[j * ne + e] += k[i * ne + e] * f;
+        }
+      },
+      16);
+  choleskySolve(ktk, ne, rhs, n);
+  equivalentMap.assign(ne * n, 0.0);
+  for (std::size_t j = 0; j < n; ++j)
+    for (std::size_t e = 0; e < ne; ++e) equivalentMap[e * n + j] = rhs[j * ne + e];
+}
+
 void BodyBoundary::fit(std::span<const double> b, std::span<double> q) const {
   const std::size_t m = collocation.size(), n = sources.size();
   for (std::size_t j = 0; j < n; ++j) {
@@ -172,43 +228,148 @@ void BodySystem::load(SceneBodies scene, float spacing) {
   for (std::size_t b = 0; b < bodies_.size(); ++b)
     boundaries_[b].build(bodies_[b].geometry, spacing, bodies_[b].name);
   refresh();
-  sourceStrength_.assign(sourcePosition_.size(), 0.0);
+}
+
+void BodySystem::Points::clear() {
+  x.clear();
+  y.clear();
+  z.clear();
+  q.clear();
+  core2.clear();
+}
+
+void BodySystem::Points::push(const glm::vec3& p, float c2) {
+  x.push_back(p.x);
+  y.push_back(p.y);
+  z.push_back(p.z);
+  q.push_back(0.0f);
+  core2.push_back(c2);
 }
 
 void BodySystem::refresh() {
   collocation_.clear();
   collocationNormal_.clear();
   collocationStart_.assign(1, 0);
-  sourcePosition_.clear();
-  sourceCore_.clear();
-  sourceStart_.assign(1, 0);
+  clusters_.clear();
+  fine_.clear();
+  equivalent_.clear();
+  strengthStart_.assign(1, 0);
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     const Body& body = bodies_[b];
-    for (const SurfaceSample& s : boundaries_[b].collocation) {
+    const BodyBoundary& bb = boundaries_[b];
+    for (const SurfaceSample& s : bb.collocation) {
       collocation_.push_back(body.toWorld(s.position));
       collocationNormal_.push_back(body.orientation * s.normal);
     }
     collocationStart_.push_back(collocation_.size());
-    for (const glm::vec3& y : boundaries_[b].sources) {
-      sourcePosition_.push_back(body.toWorld(y));
-      sourceCore_.push_back(boundaries_[b].regularization);
+    strengthStart_.push_back(strengthStart_.back() + bb.sources.size());
+    // The body's cluster, then (with a plane) its image: a source's image in a plane is an equal source
+    // at the mirror point.
+    for (int image = 0; image < (plane_ ? 2 : 1); ++image) {
+      auto place = [&](const glm::vec3& local) {
+        const glm::vec3 w = body.toWorld(local);
+        return image ? plane_->mirror(w) : w;
+      };
+      Cluster c;
+      c.center = place(glm::vec3(0.0f));
+      c.far2 = bb.farRadius * bb.farRadius;
+      c.body = b;
+      c.image = image == 1;
+      c.begin = fine_.size();
+      for (const glm::vec3& y : bb.sources) fine_.push(place(y), bb.regularization * bb.regularization);
+      c.end = fine_.size();
+      c.equivalentBegin = equivalent_.size();
+      for (const glm::vec3& y : bb.equivalent) equivalent_.push(place(y), 0.0f);
+      c.equivalentEnd = equivalent_.size();
+      clusters_.push_back(c);
     }
-    sourceStart_.push_back(sourcePosition_.size());
   }
-  if (plane_) {
-    // A source's image in a plane is an equal source at the mirror point.
-    const std::size_t count = sourcePosition_.size();
-    for (std::size_t j = 0; j < count; ++j) {
-      sourcePosition_.push_back(plane_->mirror(sourcePosition_[j]));
-      sourceCore_.push_back(sourceCore_[j]);
+  strength_.resize(strengthStart_.back(), 0.0);
+  for (std::size_t b = 0; b < bodies_.size(); ++b) publish(b);
+}
+
+void BodySystem::publish(std::size_t b) {
+  const BodyBoundary& bb = boundaries_[b];
+  const double* q = strength_.data() + strengthStart_[b];
+  const std::size_t n = bb.sources.size(), ne = bb.equivalent.size();
+  for (const Cluster& c : clusters_) {
+    if (c.body != b) continue;
+    for (std::size_t j = 0; j < n; ++j) fine_.q[c.begin + j] = float(q[j] / kFourPi);
+    for (std::size_t e = 0; e < ne; ++e) {
+      double s = 0.0;
+      for (std::size_t j = 0; j < n; ++j) s += bb.equivalentMap[e * n + j] * q[j];
+      equivalent_.q[c.equivalentBegin + e] = float(s / kFourPi);
     }
   }
-  sourceStrength_.resize(sourcePosition_.size(), 0.0);
+}
+
+namespace {
+
+// Adds the velocity q r / s^1.5 (s = r^2 + core^2) of points [begin, end) at x, and its gradient
+// q (I / s^1.5 - 3 r r^T / s^2.5) when g is not null.
+struct SourceArrays {
+  const float *x, *y, *z, *q, *core2;
+};
+
+EDDY_TARGET_CLONES void sumSources(SourceArrays p, std::size_t begin, std::size_t end, const glm::vec3& x,
+                                   glm::vec3& u, glm::mat3* g) {
+  float ux = 0, uy = 0, uz = 0;
+  if (!g) {
+#pragma omp simd reduction(+ : ux, uy, uz)
+    for (std::size_t j = begin; j < end; ++j) {
+      const float rx = x.x - p.x[j], ry = x.y - p.y[j], rz = x.z - p.z[j];
+      const float s = rx * rx + ry * ry + rz * rz + p.core2[j];
+      const float w = p.q[j] / (s * std::sqrt(s));
+      ux += w * rx;
+      uy += w * ry;
+      uz += w * rz;
+    }
+    u += glm::vec3(ux, uy, uz);
+    return;
+  }
+  float gxx = 0, gyy = 0, gzz = 0, gxy = 0, gxz = 0, gyz = 0, trace = 0;
+#pragma omp simd reduction(+ : ux, uy, uz, gxx, gyy, gzz, gxy, gxz, gyz, trace)
+  for (std::size_t j = begin; j < end; ++j) {
+    const float rx = x.x - p.x[j], ry = x.y - p.y[j], rz = x.z - p.z[j];
+    const float s = rx * rx + ry * ry + rz * rz + p.core2[j];
+    const float w = p.q[j] / (s * std::sqrt(s)), c = 3.0f * w / s;
+    ux += w * rx;
+    uy += w * ry;
+    uz += w * rz;
+    trace += w;
+    gxx -= c * rx * rx;
+    gyy -= c * ry * ry;
+    gzz -= c * rz * rz;
+    gxy -= c * rx * ry;
+    gxz -= c * rx * rz;
+    gyz -= c * ry * rz;
+  }
+  u += glm::vec3(ux, uy, uz);
+  // Symmetric: column b = du/dx_b.
+  *g += glm::mat3(gxx + trace, gxy, gxz, gxy, gyy + trace, gyz, gxz, gyz, gzz + trace);
+}
+
+template <typename P>
+SourceArrays arrays(const P& p) {
+  return {p.x.data(), p.y.data(), p.z.data(), p.q.data(), p.core2.data()};
+}
+
+}  // namespace
+
+template <typename Keep>
+void BodySystem::accumulate(const glm::vec3& x, glm::vec3& u, glm::mat3* g, Keep keep) const {
+  for (const Cluster& c : clusters_) {
+    if (!keep(c)) continue;
+    const glm::vec3 d = x - c.center;
+    if (glm::dot(d, d) > c.far2)
+      sumSources(arrays(equivalent_), c.equivalentBegin, c.equivalentEnd, x, u, g);
+    else
+      sumSources(arrays(fine_), c.begin, c.end, x, u, g);
+  }
 }
 
 void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream) {
   const std::size_t nb = bodies_.size();
-  const std::size_t own = sourceStart_.back();
   std::vector<std::vector<double>> base(nb), rhs(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const std::size_t s = collocationStart_[b], e = collocationStart_[b + 1];
@@ -217,35 +378,42 @@ void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream
       base[b][i - s] = double(
           glm::dot(bodies_[b].pointVelocity(collocation_[i]) - u[i] - freeStream, collocationNormal_[i]));
   }
-  std::fill(sourceStrength_.begin(), sourceStrength_.end(), 0.0);
+  std::fill(strength_.begin(), strength_.end(), 0.0);
+  for (std::size_t b = 0; b < nb; ++b) publish(b);
   // Block Gauss-Seidel over the bodies: each fits what the vortons, the stream and the other bodies' (and
-  // every image's) current sources leave on it.
-  const bool coupled = nb > 1 || plane_.has_value();
-  const int sweeps = coupled ? 4 : 1;
-  for (int sweep = 0; sweep < sweeps; ++sweep) {
+  // the images' not already in its fit) current sources leave on it. One body whose fit holds its image
+  // needs no sweep; otherwise sweeps run until the strengths change by less than 1e-4 of their size.
+  const bool coupled = nb > 1 || (plane_ && !boundaries_[0].imaged);
+  const int maxSweeps = coupled ? 8 : 1;
+  std::vector<double> previous;
+  for (int sweep = 0; sweep < maxSweeps; ++sweep) {
+    previous = strength_;
     for (std::size_t b = 0; b < nb; ++b) {
       const std::size_t s = collocationStart_[b], e = collocationStart_[b + 1];
       rhs[b] = base[b];
       if (coupled) {
+        const bool imaged = boundaries_[b].imaged;
         parallel::forEach(
             s, e,
             [&](std::size_t i) {
-              glm::dvec3 v(0.0);
-              const glm::dvec3 x(collocation_[i]);
-              for (std::size_t j = 0; j < sourcePosition_.size(); ++j) {
-                if (j >= sourceStart_[b] && j < sourceStart_[b + 1]) continue;  // its own sources
-                if (sourceStrength_[j] == 0.0) continue;
-                v += sourceStrength_[j] * sourceKernel(x, glm::dvec3(sourcePosition_[j]), sourceCore_[j]);
-              }
-              rhs[b][i - s] -= glm::dot(v, glm::dvec3(collocationNormal_[i]));
+              glm::vec3 v(0.0f);
+              accumulate(collocation_[i], v, nullptr,
+                         [&](const Cluster& c) { return c.body != b || (c.image && !imaged); });
+              rhs[b][i - s] -= double(glm::dot(v, collocationNormal_[i]));
             },
-            16);
+            64);
       }
-      std::span<double> q(sourceStrength_.data() + sourceStart_[b], sourceStart_[b + 1] - sourceStart_[b]);
-      boundaries_[b].fit(rhs[b], q);
-      if (plane_)
-        for (std::size_t j = sourceStart_[b]; j < sourceStart_[b + 1]; ++j)
-          sourceStrength_[own + j] = sourceStrength_[j];
+      boundaries_[b].fit(rhs[b], std::span<double>(strength_.data() + strengthStart_[b],
+                                                   strengthStart_[b + 1] - strengthStart_[b]));
+      publish(b);
+    }
+    if (sweep > 0) {
+      double change = 0.0, size = 0.0;
+      for (std::size_t j = 0; j < strength_.size(); ++j) {
+        change = std::max(change, std::abs(strength_[j] - previous[j]));
+        size = std::max(size, std::abs(strength_[j]));
+      }
+      if (change <= 1e-4 * size) break;
     }
   }
 }
@@ -253,33 +421,17 @@ void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream
 void BodySystem::addVelocity(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
                              std::span<glm::mat3> gradient) const {
   if (bodies_.empty()) return;
-  const std::size_t ns = sourcePosition_.size();
   const bool withGradient = !gradient.empty();
   parallel::forEach(
       0, at.size(),
       [&](std::size_t i) {
-        const glm::vec3 x = at[i];
         glm::vec3 u(0.0f);
         glm::mat3 g(0.0f);
-        for (std::size_t j = 0; j < ns; ++j) {
-          const glm::vec3 r = x - sourcePosition_[j];
-          const float s = glm::dot(r, r) + sourceCore_[j] * sourceCore_[j];
-          const float inv = 1.0f / (s * std::sqrt(s));
-          const float q = float(sourceStrength_[j] / kFourPi);
-          u += (q * inv) * r;
-          if (withGradient) {
-            // d u_a / d x_b = q (delta_ab / s^1.5 - 3 r_a r_b / s^2.5): symmetric.
-            const float c = 3.0f * q * inv / s;
-            for (int bcol = 0; bcol < 3; ++bcol) {
-              g[bcol] -= (c * r[bcol]) * r;
-              g[bcol][bcol] += q * inv;
-            }
-          }
-        }
+        accumulate(at[i], u, withGradient ? &g : nullptr, [](const Cluster&) { return true; });
         velocity[i] += u;
         if (withGradient) gradient[i] += g;
       },
-      256);
+      64);
 }
 
 glm::vec3 BodySystem::buoyancy(std::size_t i, const BodyMotionSettings& s,

@@ -26,6 +26,7 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
+#include "engine/parallel.h"
 #include "engine/uniform_grid.h"
 #include "sim/bodies/bodies.h"
 
@@ -38,14 +39,26 @@ struct BodyBoundary {
   float regularization = 0.0f;     // the source kernel's core (m), a twentieth of the source spacing
   // The least-squares pseudo-inverse, sources x collocation, row-major: q = P b for normal velocities b.
   std::vector<double> pseudoInverse;
-  glm::mat3 addedMass{0.0f};        // per unit fluid density (m^3), body frame
+  // The far field: equivalent sources on a sphere about the origin, fitted so that their potential matches
+  // the sources' on a check sphere twice the body's reach (the kernel-independent FMM's upward equivalent
+  // density, Ying, Biros & Zorin 2004). Targets beyond farRadius see them instead of every source.
+  std::vector<glm::vec3> equivalent;
+  std::vector<double> equivalentMap;  // equivalent x sources, row-major
+  float farRadius = 0.0f;
+  glm::mat3 addedMass{
+      0.0f};  // per unit fluid density (m^3), body frame, in free space (used for dynamic bodies)
   std::vector<glm::vec3> interior;  // lattice points inside the solid
   double interiorWeight = 0.0;      // volume each interior point stands for (m^3)
 
-  // Samples the surface at `spacing`, places the sources, factors the fit. Throws InputError when the
-  // shape yields no surface samples at that spacing.
-  void build(const ShapeGeometry& shape, float spacing, const std::string& name);
+  // Samples the surface at `spacing`, places the sources, factors the fit. With `mirror` (the plane in the
+  // body's frame, for a static body beside the scene's plane) each source comes with its image, so the fit
+  // holds the plane's coupling exactly. Throws InputError when the shape yields too few surface samples at
+  // that spacing.
+  void build(const ShapeGeometry& shape, float spacing, const std::string& name,
+             const Plane* mirror = nullptr);
+  bool imaged = false;  // the fit includes the sources' images in the plane
   std::size_t collocationCount() const { return collocation.size(); }
+  void buildFarField();
   // q (sources) for normal-velocity deficits b (collocation).
   void fit(std::span<const double> b, std::span<double> q) const;
 };
@@ -79,10 +92,6 @@ class BodySystem {
   // Adds the fitted sources' velocity (and its gradient, when `gradient` is not empty) at `at`.
   void addVelocity(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
                    std::span<glm::mat3> gradient = {}) const;
-  // The fitted sources of the last solve (world frame, with their plane images), for tests and exports.
-  std::span<const glm::vec3> sourcePositions() const { return sourcePosition_; }
-  std::span<const double> sourceStrengths() const { return sourceStrength_; }
-
   // Moves every point closer than margin(i) to a body's surface onto that distance along the normal;
   // returns how many moved.
   template <typename Margin>
@@ -106,29 +115,54 @@ class BodySystem {
   float spacing_ = 0.0f;
   std::vector<glm::vec3> collocation_, collocationNormal_;
   std::vector<std::size_t> collocationStart_;  // body b's points are [start[b], start[b+1])
-  std::vector<glm::vec3> sourcePosition_;      // every body's sources, then their images in the plane
-  std::vector<double> sourceStrength_;
-  std::vector<float> sourceCore_;
-  std::vector<std::size_t> sourceStart_;
+  // The sources of the last solve in the world frame, one cluster per body and one per body's image in the
+  // plane, structure-of-arrays for the summation loops.
+  struct Cluster {
+    glm::vec3 center{0.0f};
+    float far2 = 0.0f;  // squared distance beyond which the equivalent sources stand in
+    std::size_t begin = 0, end = 0, equivalentBegin = 0, equivalentEnd = 0, body = 0;
+    bool image = false;
+  };
+  struct Points {
+    std::vector<float> x, y, z, q, core2;  // q: strength / (4 pi)
+    void clear();
+    void push(const glm::vec3& p, float core2);
+    std::size_t size() const { return x.size(); }
+  };
+  std::vector<Cluster> clusters_;
+  Points fine_, equivalent_;
+  std::vector<double> strength_;  // the fitted strengths, body by body (the images share them)
+  std::vector<std::size_t> strengthStart_;
+  void publish(std::size_t body);  // copies body's strengths (and its equivalents') into the clusters
+  // Adds the velocity (and gradient) at x of every cluster for which keep(cluster) holds.
+  template <typename Keep>
+  void accumulate(const glm::vec3& x, glm::vec3& u, glm::mat3* g, Keep keep) const;
 };
 
 template <typename Margin>
 std::size_t BodySystem::pushOut(std::span<glm::vec3> points, Margin margin) const {
   std::size_t moved = 0;
+  const float h = 0.25f * spacing_;
   for (const Body& b : bodies_) {
     const float reach = glm::length(b.geometry.bounds());
-    const float h = 0.25f * spacing_;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      glm::vec3& x = points[i];
-      const float m = margin(i);
-      if (glm::length(x - b.position) > reach + m) continue;
-      for (int it = 0; it < 3; ++it) {
-        const float d = b.distance(x);
-        if (d >= m) break;
-        x += (m - d) * b.normal(x, h);
-        if (it == 0) ++moved;
-      }
-    }
+    moved += parallel::reduce(
+        0, points.size(), std::size_t(0),
+        [&](std::size_t begin, std::size_t end) {
+          std::size_t count = 0;
+          for (std::size_t i = begin; i < end; ++i) {
+            glm::vec3& x = points[i];
+            const float m = margin(i);
+            if (glm::length(x - b.position) > reach + m) continue;
+            for (int it = 0; it < 3; ++it) {
+              const float d = b.distance(x);
+              if (d >= m) break;
+              x += (m - d) * b.normal(x, h);
+              if (it == 0) ++count;
+            }
+          }
+          return count;
+        },
+        [](std::size_t a, std::size_t c) { return a + c; });
   }
   return moved;
 }

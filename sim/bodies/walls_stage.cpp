@@ -45,7 +45,9 @@ void WallsStage::run(SimState& state, StepContext& context) {
   }
   if (bodies) {
     bodies_->pushOut(v.position, [&](std::size_t i) { return settings_.margin * v.radius[i]; });
-    bodies_->pushOut(state.tracers.position, [](std::size_t) { return 0.0f; });
+    // Tracers onto the surface, a thousandth of the panel spacing out, so that rounding leaves none inside.
+    const float onto = 1e-3f * bodies_->spacing();
+    bodies_->pushOut(state.tracers.position, [onto](std::size_t) { return onto; });
   }
   checkFinite(v.position, "walls", state.stats.step);
 }

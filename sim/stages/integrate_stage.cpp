@@ -115,7 +115,7 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
   if (nt > 0 && !settings_.tracersDirect) {
     auto scope = context.profiler.scope("tracers");
     velocity_.fillTracerGrid(v, tracers.position, settings_.tracerSpacing, maxGridPoints_, state.velocityGrid,
-                             step);
+                             step, context.profiler);
   }
   // Stage velocity of the tracers at `positions`, with `sources` the stage's vortons (direct mode only:
   // grid mode advects the tracers in one pass after the vortons).

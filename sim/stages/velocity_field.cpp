@@ -66,7 +66,7 @@ const Vortons& VelocityField::withWall(const Vortons& sources) {
 }
 
 void VelocityField::evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
-                             std::span<glm::mat3> g) {
+                             std::span<glm::mat3> g, Profiler& profiler) {
   if (!bodies_) {
     solver_->computeVelocity(sources, at, u, g);
     return;
@@ -79,6 +79,7 @@ void VelocityField::evaluate(const Vortons& sources, std::span<const glm::vec3> 
   if (!g.empty()) combinedGradient_.resize(combined_.size());
   solver_->computeVelocity(sources, combined_, combinedVelocity_,
                            g.empty() ? std::span<glm::mat3>() : std::span<glm::mat3>(combinedGradient_));
+  auto scope = profiler.scope("bodies");
   bodies_->solve(std::span<const glm::vec3>(combinedVelocity_).subspan(at.size()), freeStream_);
   std::copy_n(combinedVelocity_.begin(), at.size(), u.begin());
   if (!g.empty()) std::copy_n(combinedGradient_.begin(), at.size(), g.begin());
@@ -90,7 +91,7 @@ void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<
   auto scope = profiler.scope("velocity");
   u.resize(sources.size());
   g.resize(sources.size());
-  evaluate(withWall(sources), sources.position, u, g);
+  evaluate(withWall(sources), sources.position, u, g, profiler);
   latticeAtVortons_ = isState;
   bodiesAtState_ = isState;
   if (isState) stale_ = false;
@@ -100,13 +101,14 @@ void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<
 void VelocityField::atPoints(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> out,
                              Profiler& profiler) {
   auto scope = profiler.scope("tracers");
-  evaluate(withWall(sources), at, out, {});
+  evaluate(withWall(sources), at, out, {}, profiler);
   latticeAtVortons_ = false;
   bodiesAtState_ = false;
 }
 
 void VelocityField::fillTracerGrid(const Vortons& vortons, std::span<const glm::vec3> tracers, float h,
-                                   std::size_t maxPoints, UniformGrid<glm::vec3>& grid, std::int64_t step) {
+                                   std::size_t maxPoints, UniformGrid<glm::vec3>& grid, std::int64_t step,
+                                   Profiler& profiler) {
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const glm::vec3& x : tracers) {
     lo = glm::min(lo, x);
@@ -179,10 +181,11 @@ void VelocityField::fillTracerGrid(const Vortons& vortons, std::span<const glm::
         bodiesAtState_ = true;
         latticeAtVortons_ = false;
       }
+      auto scope = profiler.scope("bodies");
       bodies_->addVelocity(gridPoints_, out);
     }
   } else {
-    evaluate(withWall(vortons), gridPoints_, grid.values(), {});
+    evaluate(withWall(vortons), gridPoints_, grid.values(), {}, profiler);
     bodiesAtState_ = true;
   }
   checkFinite(grid.values(), "tracers", step);

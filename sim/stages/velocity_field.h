@@ -73,7 +73,8 @@ class VelocityField {
   // Fills `grid` (a box over the tracers, spacing h, one cell of margin) with u induced by `vortons` at x_n.
   // Throws InputError when the box needs more than 4096 cells along an axis or more than maxPoints points.
   void fillTracerGrid(const Vortons& vortons, std::span<const glm::vec3> tracers, float h,
-                      std::size_t maxPoints, UniformGrid<glm::vec3>& grid, std::int64_t step);
+                      std::size_t maxPoints, UniformGrid<glm::vec3>& grid, std::int64_t step,
+                      Profiler& profiler);
 
  private:
   VelocitySettings settings_;
@@ -93,7 +94,7 @@ class VelocityField {
   std::vector<glm::mat3> combinedGradient_;
   // The solver's field of `sources` at `at`, with the bodies' sources fitted to it and added.
   void evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
-                std::span<glm::mat3> g);
+                std::span<glm::mat3> g, Profiler& profiler);
   // `sources`, or them and their images when there is a wall.
   const Vortons& withWall(const Vortons& sources);
 };

@@ -100,7 +100,9 @@ TEST(BodyFlow, SphereInAUniformStreamIsPotentialFlow) {
   bodies.solve(none, stream);
   // Off the collocation points: a Fibonacci lattice of 4000 points on spheres just outside the surface.
   const int count = 4000;
-  for (float gap : {0.25f * spacing, spacing}) {
+  // Near the surface every source is summed; beyond 2.5 reaches (here about 0.6 m) the equivalent sources
+  // of the far field stand in.
+  for (float gap : {0.25f * spacing, spacing, 0.5f, 1.0f}) {
     const float rr = radius + gap;
     std::vector<glm::vec3> at(count), normal(count), u(count, stream);
     for (int i = 0; i < count; ++i) {
@@ -122,8 +124,8 @@ TEST(BodyFlow, SphereInAUniformStreamIsPotentialFlow) {
       slipError = std::max(slipError, std::abs(glm::length(tangential) - exact));
     }
     EXPECT_LT(std::abs(flux), 0.01 * kPi * radius * radius) << "gap " << gap;
-    EXPECT_LT(maxNormal, 0.05) << "gap " << gap;
-    EXPECT_LT(slipError, 0.02) << "gap " << gap;
+    EXPECT_LT(maxNormal, 0.01) << "gap " << gap;
+    EXPECT_LT(slipError, 0.01) << "gap " << gap;
     std::printf(
         "[ measured ] sphere in a stream, %zu collocation points, gap %.4f m: flux %.2e of U pi R^2, "
         "max |u.n - exact| %.2e U, max |slip - exact| %.2e U\n",

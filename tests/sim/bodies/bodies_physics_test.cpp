@@ -1,0 +1,187 @@
+// Bodies in running scenes: a released sphere's acceleration against the added-mass law, no particle ever
+// inside a body (fixed in a stream, and moving), a kinematic body capping dt, the shipped body scenes doing
+// what they show. Each prints what it measured.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/scene.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+nlohmann::json sceneJson(const std::string& name) {
+  std::ifstream in(std::string(EDDY_ASSET_DIR) + "/scenes/" + name + ".json");
+  return nlohmann::json::parse(in);
+}
+
+SceneFile fromJson(const nlohmann::json& j, const std::string& name) {
+  return parseScene(j.dump(), name + ".json");
+}
+
+// The deepest any of `points` lies inside any body (m; 0 when none is inside).
+float deepestInside(const World& w, std::span<const glm::vec3> points) {
+  float deepest = 0.0f;
+  for (const Body& b : w.bodies().bodies())
+    for (const glm::vec3& x : points) deepest = std::min(deepest, b.distance(x));
+  return deepest;
+}
+
+// A sphere released from rest in still fluid: (rho_s + rho_f / 2) dV/dt = (rho_s - rho_f) g, the added
+// mass (rho_f V / 2) taken from its fitted no-through sources.
+TEST(Bodies, ReleasedSphereAcceleratesAtTheAddedMassRate) {
+  for (double ratio : {2.0, 0.5}) {
+    const std::string text =
+        R"({"version": 1, "name": "release", "parameters": {"fluid.gravity": [0, -9.81, 0],
+        "fluid.ambient_density": 1000, "time.dt": 0.005, "walls.panel_spacing": 0.02},
+        "bodies": [{"type": "sphere", "radius": 0.1, "motion": "dynamic", "density": )" +
+        std::to_string(1000.0 * ratio) + R"(}], "emitters": []})";
+    World w;
+    w.load(parseScene(text, "release.json"));
+    for (int n = 0; n < 20; ++n) w.step();
+    const Body& b = w.bodies().bodies()[0];
+    const double a = double(b.velocity.y) / w.stats().time;
+    const double exact = (ratio - 1.0) * -9.81 / (ratio + 0.5);
+    std::printf(
+        "released sphere, rho_s/rho_f = %.1f: a = %.4f m/s^2, (rho_s - rho_f) g / (rho_s + rho_f/2) = "
+        "%.4f (error %.2f%%)\n",
+        ratio, a, exact, 100.0 * std::abs(a / exact - 1.0));
+    EXPECT_NEAR(a / exact, 1.0, 0.05);
+  }
+}
+
+// A fixed sphere in a stream with 10^5 tracers (and the scene's ring of vortons) for 500 steps: none ever
+// inside it.
+TEST(Bodies, NoParticleEntersAFixedSphereInAStream) {
+  nlohmann::json j = sceneJson("sphere-in-stream");
+  // The whole stream filled, and fed upstream at the rate the wind carries tracers out (1.8 m at 0.5 m/s).
+  for (auto& op : j["operations"])
+    if (op["type"] == "emit" && op.contains("count")) {
+      op["count"] = 100000;
+      op["size"] = {1.8, 0.8, 0.8};
+    } else if (op["type"] == "emit") {
+      op["rate"] = 30000;
+      op["size"] = {0.1, 0.8, 0.8};
+    }
+  World w;
+  w.load(fromJson(j, "sphere-in-stream"));
+  ASSERT_GE(w.tracers().size(), 100000u);
+  float tracers = 0.0f, vortons = 0.0f;
+  std::size_t fewest = w.tracers().size();
+  for (int n = 0; n < 500; ++n) {
+    w.step();
+    tracers = std::min(tracers, deepestInside(w, w.tracers().position));
+    vortons = std::min(vortons, deepestInside(w, w.vortons().position));
+    fewest = std::min(fewest, w.tracers().size());
+  }
+  std::printf(
+      "sphere in a stream, 500 steps (t = %.2f s), at least %zu tracers: deepest tracer inside %.2e m, "
+      "deepest vorton %.2e m\n",
+      w.stats().time, fewest, -tracers, -vortons);
+  EXPECT_GE(fewest, 90000u);
+  EXPECT_GE(tracers, 0.0f);
+  EXPECT_GE(vortons, 0.0f);
+}
+
+// A kinematic sphere driven through tracers and vortons: none ends inside it, and a body faster than the
+// CFL limit caps dt instead of tunnelling.
+TEST(Bodies, MovingSphereSweepsParticlesAsideAndCapsTheTimeStep) {
+  for (double speed : {0.5, 40.0}) {
+    const std::string text = R"({"version": 1, "name": "moving", "parameters": {"fluid.gravity": [0, 0, 0],
+        "vorticity.baroclinic": 0, "time.dt": 0.01, "time.cfl": 0.5, "velocity.solver": "treecode",
+        "walls.panel_spacing": 0.03, "tracers.grid_spacing": 0.03},
+        "bodies": [{"type": "sphere", "position": [-0.6, 0, 0], "radius": 0.15, "motion": "kinematic",
+                    "velocity": [)" +
+                             std::to_string(speed) +
+                             R"(, 0, 0]}],
+        "emitters": [{"type": "density_ball", "center": [0.3, 0, 0], "radius": 0.2, "density_excess": 1,
+                      "spacing": 0.04}],
+        "operations": [{"type": "emit", "target": "tracers", "shape": "box", "center": [0, 0, 0],
+                        "size": [1.6, 0.5, 0.5], "count": 20000}]})";
+    World w;
+    w.load(parseScene(text, "moving.json"));
+    float minRadius = 1e9f;
+    for (float r : w.vortons().radius) minRadius = std::min(minRadius, r);
+    float tracers = 0.0f, vortons = 0.0f;
+    double largestDt = 0.0;
+    int steps = 0;
+    while (w.bodies().bodies()[0].position.x < 0.6f && steps < 400) {
+      w.step();
+      ++steps;
+      tracers = std::min(tracers, deepestInside(w, w.tracers().position));
+      vortons = std::min(vortons, deepestInside(w, w.vortons().position));
+      largestDt = std::max(largestDt, w.stats().dt);
+    }
+    const double cap = 0.5 * minRadius / speed;
+    std::printf(
+        "kinematic sphere at %.1f m/s through the fluid, %d steps: largest dt %.2e s (cap %.2e s), deepest "
+        "tracer inside %.2e m, deepest vorton %.2e m\n",
+        speed, steps, largestDt, std::min(0.01, cap), -tracers, -vortons);
+    EXPECT_GE(w.bodies().bodies()[0].position.x, 0.6f);
+    EXPECT_LE(largestDt, std::min(0.01, cap) * 1.0001);
+    EXPECT_GE(tracers, 0.0f);
+    EXPECT_GE(vortons, 0.0f);
+  }
+}
+
+TEST(BodyScenes, FloatingBallRisesAndHeavyBallSettlesOnTheGround) {
+  World w;
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/floating-ball.json"));
+  const float lightY0 = w.bodies().bodies()[0].position.y;
+  for (int n = 0; n < 150; ++n) w.step();
+  const Body& light = w.bodies().bodies()[0];
+  const Body& heavy = w.bodies().bodies()[1];
+  const float rest = -0.5f + heavy.geometry.size.x;  // on the ground
+  std::printf(
+      "floating-ball after %.2f s: light ball %.3f -> %.3f m (rising at %.2f m/s); heavy ball at %.4f m "
+      "(resting height %.4f), speed %.3f m/s\n",
+      w.stats().time, lightY0, light.position.y, light.velocity.y, heavy.position.y, rest,
+      glm::length(heavy.velocity));
+  EXPECT_GT(light.position.y, lightY0 + 0.5f);
+  EXPECT_NEAR(heavy.position.y, rest, 0.005f);
+  EXPECT_LT(glm::length(heavy.velocity), 0.1f);
+}
+
+TEST(BodyScenes, PouredFluidPoolsInTheBowl) {
+  World w;
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/pour-into-bowl.json"));
+  const Body& bowl = w.bodies().bodies()[0];
+  const float inner = bowl.geometry.size.x;
+  float deepest = 0.0f;
+  std::size_t escaped = 0;
+  for (int n = 0; n < 120; ++n) {
+    w.step();
+    deepest = std::min(deepest, deepestInside(w, w.vortons().position));
+  }
+  // Heavy fluid below the rim must be inside the cavity.
+  double mass = 0.0, pooled = 0.0, height = 0.0;
+  const Vortons& v = w.vortons();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const glm::vec3 p = bowl.toLocal(v.position[i]);
+    const double q = std::max(0.0f, v.densityExcess[i]) * v.volume[i];
+    mass += q;
+    height += q * p.y;
+    if (p.y < 0.0f && glm::length(p) > inner + bowl.geometry.thickness) escaped += q > 0.0;
+    if (p.y < 0.0f && glm::length(p) < inner) pooled += q;
+  }
+  std::printf(
+      "pour-into-bowl after %.2f s: %.1f%% of the heavy fluid's mass in the bowl below its rim, its mass "
+      "height %.3f m (rim at 0, floor at %.2f), %zu heavy vortons outside the shell below the rim, "
+      "deepest vorton inside the shell %.2e m\n",
+      w.stats().time, 100.0 * pooled / mass, height / mass, -inner, escaped, -deepest);
+  EXPECT_GT(pooled / mass, 0.8);
+  EXPECT_LT(height / mass, -0.1);
+  EXPECT_EQ(escaped, 0u);
+  EXPECT_GE(deepest, 0.0f);
+}
+
+}  // namespace
+}  // namespace eddy
