@@ -9,6 +9,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/mat4x4.hpp>
 
+#include "render/bodies.h"
 #include "render/camera_math.h"
 #include "render/colormap.h"
 #include "render/gl_program.h"
@@ -30,6 +31,20 @@ glm::vec3 gridMax(const GridGeometry& g) {
 
 bool usable(const auto* grid) {
   return grid && !grid->empty() && grid->size() == grid->shape().count() && grid->spacing() > 0.0f;
+}
+
+// A line arrow from p to tip (3 GL_LINES pairs: shaft and two barbs), its head's barbs in the plane of the
+// arrow and `normal` (any other plane when they are parallel).
+void appendArrow(std::vector<glm::vec3>& out, glm::vec3 p, glm::vec3 tip, glm::vec3 normal) {
+  const glm::vec3 u = tip - p;
+  const float length = glm::length(u);
+  glm::vec3 side = glm::cross(u, normal);
+  if (glm::dot(side, side) < 1e-12f * length * length)
+    side = glm::cross(u, glm::vec3(normal.x == 0.0f, normal.x != 0.0f, 0.0f));
+  if (glm::dot(side, side) < 1e-12f * length * length) side = glm::cross(u, glm::vec3(0.0f, 0.0f, 1.0f));
+  side = glm::normalize(side) * (0.25f * length);
+  const glm::vec3 back = tip - 0.3f * u;
+  for (const glm::vec3& q : {p, tip, tip, back + side, tip, back - side}) out.push_back(q);
 }
 
 void setMatrix(GLuint program, const char* name, const glm::mat4& m) {
@@ -153,10 +168,13 @@ void Overlays::upload(const FrameView& frame, const RenderSettings& s) {
           }
     }
   }
+  // Velocity arrows, coloured by speed over the largest speed drawn: from the lattice and from the bodies.
+  std::vector<glm::vec3> arrows;  // 6 points per arrow
+  std::vector<float> speeds;      // per arrow; < 0: a body's angular velocity (fixed colour)
+  float top = 0.0f;
   if (s.showVelocity && usable(frame.velocity)) {
-    // Arrows from lattice points on the plane nearest the slice position, every `stride` points; coloured by
-    // speed over the largest speed drawn. The head's barbs lie in the plane of the arrow and the slice
-    // normal.
+    // Arrows from lattice points on the plane nearest the slice position, every `stride` points. The head's
+    // barbs lie in the plane of the arrow and the slice normal.
     const UniformGrid<glm::vec3>& v = *frame.velocity;
     const GridGeometry& g = v.geometry();
     const int stride = std::clamp(s.velocityStride, 1, 64);
@@ -164,9 +182,7 @@ void Overlays::upload(const FrameView& frame, const RenderSettings& s) {
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
     const int plane = std::clamp(
         int(std::lround(std::clamp(s.slicePosition, 0.0f, 1.0f) * float(n[axis] - 1))), 0, n[axis] - 1);
-    const std::size_t first = staging_.size();
-    float top = 0.0f;
-    std::vector<float> speeds;
+    const glm::vec3 normal(axis == 0, axis == 1, axis == 2);
     for (int b = 0; b < n[a2]; b += stride)
       for (int a = 0; a < n[a1]; a += stride) {
         int ijk[3];
@@ -176,22 +192,37 @@ void Overlays::upload(const FrameView& frame, const RenderSettings& s) {
         const float speed = glm::length(u);
         if (!(speed > 0.0f) || !std::isfinite(speed)) continue;
         top = std::max(top, speed);
-        const glm::vec3 tip = p + u * std::max(s.velocityScale, 0.0f);
-        glm::vec3 side = glm::cross(u, glm::vec3(axis == 0, axis == 1, axis == 2));
-        if (glm::dot(side, side) < 1e-12f * speed * speed)
-          side = glm::cross(u, glm::vec3(axis != 0, axis == 0, 0));
-        side = glm::normalize(side) * (0.25f * glm::length(tip - p));
-        const glm::vec3 back = tip - 0.3f * (tip - p);
-        for (const glm::vec3& q : {p, tip, tip, back + side, tip, back - side})
-          staging_.push_back({q, glm::vec3(0)});
+        appendArrow(arrows, p, p + u * std::max(s.velocityScale, 0.0f), normal);
         speeds.push_back(speed);
       }
-    for (std::size_t i = 0; i < speeds.size(); ++i)
-      for (int k = 0; k < 6; ++k)
-        staging_[first + 6 * i + std::size_t(k)].color = colormap(ColorMap::Viridis, speeds[i] / top);
-    info_.velocityMax = top;
     if (s.slice == SliceField::Off) info_.slicePlane = slicePlane(g, axis, s.slicePosition);
   }
+  if (s.showVelocity && s.showBodyVelocity) {
+    // Each body's velocity from its position, and its angular velocity along the spin axis, as long as the
+    // speed of a point at the body's bounding radius (|omega| r) would draw.
+    const float scale = std::max(s.velocityScale, 0.0f);
+    for (const BodyView& b : frame.bodies) {
+      if (b.shape == BodyShape::Plane) continue;
+      const float speed = glm::length(b.velocity), spin = glm::length(b.angularVelocity);
+      if (speed > 0.0f && std::isfinite(speed) && std::isfinite(glm::length(b.position))) {
+        top = std::max(top, speed);
+        appendArrow(arrows, b.position, b.position + b.velocity * scale, glm::vec3(0.0f, 1.0f, 0.0f));
+        speeds.push_back(speed);
+      }
+      const float rim = spin * bodyBoundingRadius(b);
+      if (rim > 0.0f && std::isfinite(rim) && std::isfinite(glm::length(b.position))) {
+        appendArrow(arrows, b.position, b.position + b.angularVelocity / spin * (rim * scale),
+                    glm::vec3(0.0f, 1.0f, 0.0f));
+        speeds.push_back(-1.0f);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < speeds.size(); ++i) {
+    const glm::vec3 color =
+        speeds[i] < 0.0f ? glm::vec3(1.0f, 0.25f, 0.85f) : colormap(ColorMap::Viridis, speeds[i] / top);
+    for (int k = 0; k < 6; ++k) staging_.push_back({arrows[6 * i + std::size_t(k)], color});
+  }
+  info_.velocityMax = top;
   fill(lines_, staging_);
 
   const UniformGrid<float>* field = s.slice == SliceField::Density       ? frame.density

@@ -1,8 +1,9 @@
 // Overlays: the debug layers drawn over the raymarched picture in extra GL passes, each a RenderSettings
 // toggle: vortons (round points coloured by |omega|), tracers (points), an axis-aligned slice of the density,
-// SDF, temperature, smoke or flame grid with a colour bar, velocity arrows on the slice plane and the grid
-// bounds. GL through glad only (works in an OSMesa context and a GLFW window); same lifetime rules as
-// Raymarcher, which owns one. No depth test: overlays show through the liquid, which is translucent anyway.
+// SDF, temperature, smoke or flame grid with a colour bar, velocity arrows on the slice plane (and at each
+// body: its velocity and angular velocity) and the grid bounds. GL through glad only (works in an OSMesa
+// context and a GLFW window); same lifetime rules as Raymarcher, which owns one. No depth test: overlays show
+// through the liquid, which is translucent anyway.
 #pragma once
 
 #include <memory>

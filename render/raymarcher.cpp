@@ -5,16 +5,20 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
 #include <glm/common.hpp>
 #include <glm/exponential.hpp>
 #include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <glm/vec3.hpp>
 
 #include "engine/parallel.h"
 #include "render/blackbody.h"
+#include "render/bodies.h"
 #include "render/camera_math.h"
 #include "render/gl_program.h"
 #include "render/shaders/fullscreen_vert.h"
@@ -36,6 +40,7 @@ struct Raymarcher::Program {
   GLint volMin, volMax, volTexScale, volTexOffset, volStep, volMaxSteps, smokeScale, smokeOffset;
   GLint smokeExtinction, smokeAlbedo, phaseG, blackbodyMap, ambientTemperature, fireVisible, fireInvScale;
   GLint fireExponent, fireIntensity, flameWeight, flameInvReference;
+  GLint bodyCount, bodyA, bodyB, bodyC, bodyR;
   ~Program() {
     if (id) glDeleteProgram(id);
   }
@@ -58,7 +63,8 @@ glm::vec3 sunDirection(const RenderSettings& settings) {
 
 }  // namespace
 
-const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, int pass, int volume) {
+const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, int pass, int volume,
+                                               unsigned bodies) {
   const int view = std::clamp(static_cast<int>(settings.view), 0, 3);
   // The switches only change the shaded view; debug views share one variant each.
   const bool shaded = view == 0, refraction = shaded && settings.refraction,
@@ -66,8 +72,13 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   const int normals = (view == 0 || view == 2) && settings.normalFilter == NormalFilter::Tricubic ? 1 : 0;
   // Volume switches (bit 0 smoke, 1 fire, 2 flame) only for the shaded view.
   volume = shaded ? (volume & 7) : 0;
-  std::unique_ptr<Program>& slot = programs_[std::size_t(
-      (((view * 3 + pass) * 4 + (refraction ? 2 : 0) + (shadow ? 1 : 0)) * 2 + normals) * 8 + volume)];
+  // Body shapes (bit k: BodyShape k; planes are the ground) likewise.
+  bodies = shaded ? (bodies & 0xFEu) : 0u;
+  const std::uint32_t key =
+      std::uint32_t((((view * 3 + pass) * 4 + (refraction ? 2 : 0) + (shadow ? 1 : 0)) * 2 + normals) * 8 +
+                    volume) |
+      (bodies << 10);
+  std::unique_ptr<Program>& slot = programs_[key];
   if (slot) return *slot;
 
   // Defines go right after the #version line, which must stay first.
@@ -79,7 +90,8 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
           (volume ? "#define EDDY_SMOKE " + std::to_string(volume & 1) + "\n#define EDDY_FIRE " +
                         std::to_string((volume >> 1) & 1) + "\n#define EDDY_FLAME " +
                         std::to_string((volume >> 2) & 1) + "\n"
-                  : std::string()));
+                  : std::string()) +
+          (bodies ? "#define EDDY_BODIES " + std::to_string(bodies) + "\n" : std::string()));
   auto p = std::make_unique<Program>();
   p->id = buildProgram(shaders::k_fullscreen_vert, fragment, "raymarch");
   auto at = [&](const char* name) { return glGetUniformLocation(p->id, name); };
@@ -108,6 +120,8 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   p->fireVisible = at("uFireVisible"), p->fireInvScale = at("uFireInvScale");
   p->fireExponent = at("uFireExponent"), p->fireIntensity = at("uFireIntensity");
   p->flameWeight = at("uFlameWeight"), p->flameInvReference = at("uFlameInvReference");
+  p->bodyCount = at("uBodyCount"), p->bodyA = at("uBodyA"), p->bodyB = at("uBodyB"), p->bodyC = at("uBodyC");
+  p->bodyR = at("uBodyR");
   slot = std::move(p);
   return *slot;
 }
@@ -174,7 +188,7 @@ Raymarcher::~Raymarcher() {
   if (smokeTexture_) glDeleteTextures(1, &smokeTexture_);
   if (blackbodyTexture_) glDeleteTextures(1, &blackbodyTexture_);
   if (vertexArray_) glDeleteVertexArrays(1, &vertexArray_);
-  for (auto& p : programs_) p.reset();
+  programs_.clear();
 }
 
 namespace {
@@ -284,7 +298,45 @@ void Raymarcher::uploadSdf(const FrameView& frame) {
 void Raymarcher::upload(const FrameView& frame, const RenderSettings& settings) {
   uploadSdf(frame);
   uploadVolumes(frame);
+  uploadBodies(frame);
   overlays_->upload(frame, settings);
+}
+
+namespace {
+
+bool finite(glm::vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+}  // namespace
+
+void Raymarcher::uploadBodies(const FrameView& frame) {
+  bodyCount_ = 0;
+  bodyShapes_ = 0;
+  std::size_t drawable = 0;
+  for (const BodyView& b : frame.bodies) {
+    const int shape = static_cast<int>(b.shape);
+    if (shape <= static_cast<int>(BodyShape::Plane) || shape > static_cast<int>(BodyShape::Tank)) continue;
+    const glm::quat q = b.orientation;
+    if (!finite(b.position) || !finite(b.size) || !std::isfinite(b.thickness) ||
+        !(std::isfinite(q.w) && finite(glm::vec3(q.x, q.y, q.z))) || !(glm::dot(q, q) > 1e-20f))
+      continue;
+    ++drawable;
+    if (bodyCount_ == kMaxBodies) continue;
+    const std::size_t i = std::size_t(bodyCount_++);
+    bodyShapes_ |= 1u << shape;
+    // A margin on the bounding sphere: the march must reach the surface's epsilon shell inside it.
+    const float radius = bodyBoundingRadius(b) * 1.001f + 1e-4f;
+    bodyA_[i] = glm::vec4(b.position, float(shape));
+    bodyB_[i] = glm::vec4(b.size, b.thickness);
+    bodyC_[i] = glm::vec4(glm::clamp(b.color, glm::vec3(0.0f), glm::vec3(1.0f)), radius);
+    bodyR_[i] = glm::mat3_cast(glm::conjugate(glm::normalize(q)));  // world to body
+  }
+  if (drawable > std::size_t(kMaxBodies) && !warnedBodies_) {
+    warnedBodies_ = true;
+    std::fprintf(stderr, "eddy render: the frame has %zu bodies; only the first %d are drawn\n", drawable,
+                 kMaxBodies);
+  }
 }
 
 namespace {
@@ -602,19 +654,22 @@ void Raymarcher::drawScene(const Camera& camera, const RenderSettings& settings,
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_3D, texture_);
   if (settings.view != RenderView::Shaded) {
-    drawPass(program(settings, kAllPass), camera, settings, width, height, plan);
+    drawPass(program(settings, kAllPass), camera, settings, width, height, plan, false);
     return;
   }
+  const unsigned bodies = settings.bodies && bodyCount_ > 0 ? bodyShapes_ : 0u;
   // llvmpipe pays for every instruction of a shader on every pixel, taken branch or not, but the scissor test
   // culls whole pixels before shading. So the full liquid shader runs only inside the screen rectangle of the
   // traced box, and everywhere else a background-only variant (liquid pixels discarded) draws first.
-  drawPass(program(settings, kBackgroundPass, volume), camera, settings, width, height, plan);
+  drawPass(program(settings, kBackgroundPass, volume, bodies), camera, settings, width, height, plan,
+           bodies != 0);
   if (!hasSurface_) return;
   int x0 = 0, y0 = 0, x1 = width, y1 = height;
   if (!screenRectangle(camera, width, height, x0, y0, x1, y1)) return;  // box off screen
   glEnable(GL_SCISSOR_TEST);
   glScissor(x0, y0, x1 - x0, y1 - y0);
-  drawPass(program(settings, kLiquidPass, volume), camera, settings, width, height, plan);
+  drawPass(program(settings, kLiquidPass, volume, bodies), camera, settings, width, height, plan,
+           bodies != 0);
   glDisable(GL_SCISSOR_TEST);
 }
 
@@ -646,7 +701,7 @@ bool Raymarcher::screenRectangle(const Camera& camera, int width, int height, in
 }
 
 void Raymarcher::drawPass(const Program& u, const Camera& camera, const RenderSettings& settings, int width,
-                          int height, const VolumePlan& volume) {
+                          int height, const VolumePlan& volume, bool bodies) {
   glUseProgram(u.id);
   glUniform1i(u.sdf, 0);
   glUniform1i(u.grad, 1);
@@ -706,6 +761,13 @@ void Raymarcher::drawPass(const Program& u, const Camera& camera, const RenderSe
   glUniform1i(u.maxInsideSteps, std::clamp(settings.maxInsideSteps, 1, 4096));
   glUniform1i(u.shadowSteps, std::clamp(settings.shadowSteps, 1, 4096));
   if (volume.smoke || volume.fire) setVolumeUniforms(u, settings, volume);
+  if (bodies) {
+    glUniform1i(u.bodyCount, bodyCount_);
+    glUniform4fv(u.bodyA, bodyCount_, glm::value_ptr(bodyA_[0]));
+    glUniform4fv(u.bodyB, bodyCount_, glm::value_ptr(bodyB_[0]));
+    glUniform4fv(u.bodyC, bodyCount_, glm::value_ptr(bodyC_[0]));
+    glUniformMatrix3fv(u.bodyR, bodyCount_, GL_FALSE, glm::value_ptr(bodyR_[0]));
+  }
 
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }

@@ -1,5 +1,6 @@
-// Raymarcher: draws a FrameView's liquid surface (sphere tracing its SDF) and its smoke and fire volumes (a
-// single-scattering march in the same pass) with sky and ground into the currently bound framebuffer.
+// Raymarcher: draws a FrameView's liquid surface (sphere tracing its SDF), its smoke and fire volumes (a
+// single-scattering march in the same pass) and its solid bodies (analytic distances, traced in the same
+// pass) with sky and ground into the currently bound framebuffer.
 // Context-agnostic: it calls GL only through glad, so an OSMesa context and a GLFW window drive the same
 // shader. Construct, upload and draw with the same GL context current (functions loaded by loadGlFunctions);
 // destroy it while that context is still current.
@@ -7,9 +8,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
@@ -43,8 +47,14 @@ class Raymarcher {
   // again only when the smoke, the sun's direction or the extinction changed). Null fields are not drawn, and
   // with none the volume code is not even in the shader. Cost: one scan and at most one copy per field.
   void uploadVolumes(const FrameView& frame);
-  // uploadSdf, uploadVolumes and what the enabled overlays of `settings` need (points, slice field, arrows,
-  // bounds). Call again when the overlay toggles change, or the new overlays have no data yet.
+  // Takes frame.bodies (all but planes, which the ground stands for; entries with a non-finite field are
+  // skipped) for the draws: the first kMaxBodies are drawn, and the first frame with more says so once on
+  // stderr. CPU only (they ride as uniforms); with none the shader holds no body code.
+  void uploadBodies(const FrameView& frame);
+  static constexpr int kMaxBodies = 16;  // must match kMaxBodies in assets/shaders/raymarch.frag
+  int bodyCount() const { return bodyCount_; }
+  // uploadSdf, uploadVolumes, uploadBodies and what the enabled overlays of `settings` need (points, slice
+  // field, arrows, bounds). Call again when the overlay toggles change, or the new overlays have no data yet.
   void upload(const FrameView& frame, const RenderSettings& settings);
 
   // Draws one frame into viewport (0, 0, width, height) of the bound framebuffer; aspect is width/height:
@@ -66,8 +76,9 @@ class Raymarcher {
   // Shader passes (EDDY_PASS): everything in one, or the shaded view split into background and liquid pixels.
   static constexpr int kAllPass = 0, kBackgroundPass = 1, kLiquidPass = 2;
   // The variant for a view, a pass and the switches that remove shader work (compiled in, see raymarch.frag);
-  // `volume`: bit 0 smoke, bit 1 fire, bit 2 flame-weighted fire (shaded view only).
-  const Program& program(const RenderSettings& settings, int pass, int volume = 0);
+  // `volume`: bit 0 smoke, bit 1 fire, bit 2 flame-weighted fire; `bodies`: bit k for BodyShape k present
+  // (both shaded view only).
+  const Program& program(const RenderSettings& settings, int pass, int volume = 0, unsigned bodies = 0);
   // Pixel rectangle [x0, x1) x [y0, y1) (GL's bottom-up rows) that holds the traced box's image; false when
   // it is off screen. The whole frame when the box reaches behind the eye.
   bool screenRectangle(const Camera& camera, int width, int height, int& x0, int& y0, int& x1, int& y1) const;
@@ -75,7 +86,7 @@ class Raymarcher {
   void uploadGradients(const UniformGrid<float>& grid, glm::ivec3 lo, glm::ivec3 hi);
   struct VolumePlan;
   void drawPass(const Program& program, const Camera& camera, const RenderSettings& settings, int width,
-                int height, const VolumePlan& volume);
+                int height, const VolumePlan& volume, bool bodies);
 
   // The volume work a frame with `settings` needs (compile-time switches of the shaded variant) and the world
   // box it is marched in; all false when there is nothing to draw.
@@ -90,7 +101,7 @@ class Raymarcher {
   void setVolumeUniforms(const Program& program, const RenderSettings& settings,
                          const VolumePlan& plan) const;
 
-  std::array<std::unique_ptr<Program>, 96 * 8> programs_;
+  std::unordered_map<std::uint32_t, std::unique_ptr<Program>> programs_;  // by variant key, see program()
   unsigned vertexArray_ = 0, texture_ = 0, gradTexture_ = 0;
   std::unique_ptr<Overlays> overlays_;
   std::vector<glm::vec4> gradients_;    // staging for the gradient texture (RGBA32F: llvmpipe's fast path)
@@ -126,6 +137,15 @@ class Raymarcher {
   bool lightValid_ = false;  // smokeTexture_ holds smokeBox_ and its transmittance for lightSun_, lightSigma_
   glm::vec3 lightSun_{0.0f};
   float lightSigma_ = 0.0f;
+
+  // Bodies, packed as the shader's uniform arrays want them: A = (position, shape), B =
+  // (size, thickness), C = (albedo, bounding radius), R = the world-to-body rotation; bodyShapes_: bit k for
+  // BodyShape k.
+  int bodyCount_ = 0;
+  unsigned bodyShapes_ = 0;
+  std::array<glm::vec4, kMaxBodies> bodyA_{}, bodyB_{}, bodyC_{};
+  std::array<glm::mat3, kMaxBodies> bodyR_{};
+  bool warnedBodies_ = false;  // the "more than kMaxBodies" note was printed
 };
 
 }  // namespace eddy

@@ -66,6 +66,8 @@ const ParameterBindings<RenderSettings>& renderBindings() {
           .vec3("render.sun_color", &S::sunColor, 0.0, 100.0, "", "Linear radiance of the sun.")
           .vec3("render.sky_zenith", &S::skyZenith, 0.0, 10.0, "", "Linear RGB of the sky straight up.")
           .vec3("render.sky_horizon", &S::skyHorizon, 0.0, 10.0, "", "Linear RGB of the sky at the horizon.")
+          .flag("render.bodies", &S::bodies,
+                "Draw the scene's solid bodies (up to 16, not planes) with their shadows; off: hidden.")
           // Volumes (smoke and fire).
           .flag("render.volumes", &S::volumes,
                 "Draw the frame's smoke and fire fields (marched with the liquid); off: the surface only.")
@@ -129,6 +131,8 @@ const ParameterBindings<RenderSettings>& renderBindings() {
           .flag("render.show_color_bar", &S::showColorBar,
                 "The slice's colour map as a bar at the right edge.")
           .flag("render.show_velocity", &S::showVelocity, "Velocity arrows on the slice plane.")
+          .flag("render.show_body_velocity", &S::showBodyVelocity,
+                "With show_velocity: arrows for each body's velocity and angular velocity.")
           .integer("render.velocity_stride", &S::velocityStride, 1, 64, "points",
                    "Lattice points between velocity arrows.")
           .real("render.velocity_scale", &S::velocityScale, 1e-6, 1e6, "m per m/s",

@@ -55,6 +55,10 @@ struct RenderSettings {
   glm::vec3 skyZenith{0.10f, 0.24f, 0.62f};   // linear RGB straight up
   glm::vec3 skyHorizon{0.55f, 0.65f, 0.80f};  // linear RGB at the horizon
 
+  // Draw FrameView::bodies (the first Raymarcher::kMaxBodies that are not planes) as opaque solids with their
+  // shadows; false (or no bodies): the picture without them.
+  bool bodies = true;
+
   // Volumes: smoke and fire from FrameView::smoke, temperature and flame, marched along each primary ray in
   // the same pass as the liquid, front to back, up to the liquid's surface or the ground (model:
   // render/README.md, "Volumes"). Radiance is in the same linear units as the sunlit scene, so `exposure`
@@ -112,6 +116,10 @@ struct RenderSettings {
   float velocityScale = 0.05f;  // arrow length per unit of speed (world units per m/s), > 0
   bool showBounds = false;      // the SDF grid's box (else the density grid's) as lines
   glm::vec3 boundsColor{1.0f, 1.0f, 1.0f};
+  // With showVelocity: each body's velocity as an arrow from its position (velocityScale per m/s, on the
+  // arrows' colour map) and its angular velocity as a magenta arrow along the axis, as long as the rim speed
+  // |omega| * (bounding radius) would be.
+  bool showBodyVelocity = true;
 };
 
 }  // namespace eddy

@@ -9,7 +9,9 @@
 // EDDY_REFRACTION and EDDY_GROUND_SHADOW (0/1), EDDY_PASS (below), EDDY_NORMALS (NormalFilter: 0 trilinear,
 // 1 tricubic B-spline), and the volume switches EDDY_SMOKE, EDDY_FIRE, EDDY_FLAME (0/1; shaded view only). With
 // all three 0 the volume code is not compiled at all: the surface-only picture is exactly what it was before
-// volumes existed. And each expensive piece has one call site.
+// volumes existed. And each expensive piece has one call site. EDDY_BODIES is the set of body shapes the frame
+// holds (bit k set: BodyShape k, engine/frame_view.h; shaded view only): each shape's distance is compiled only
+// when present, and with 0 no body code exists at all.
 #ifndef EDDY_VIEW
 #define EDDY_VIEW 0
 #endif
@@ -30,6 +32,9 @@
 #endif
 #ifndef EDDY_FLAME
 #define EDDY_FLAME 0  // only with EDDY_FIRE
+#endif
+#ifndef EDDY_BODIES
+#define EDDY_BODIES 0
 #endif
 #ifndef EDDY_PASS
 #define EDDY_PASS 0  // 0: every pixel; 1: background only (liquid pixels discarded); 2: liquid only
@@ -125,6 +130,18 @@ uniform int uMaxSteps;
 uniform int uMaxInsideSteps;
 uniform int uShadowSteps;
 
+#if EDDY_BODIES
+// Solid bodies (render/raymarcher.cpp packs them; at most kMaxBodies). Per body: A = (position, shape),
+// B = (size, thickness), C = (albedo, bounding-sphere radius around the position), R = world-to-body rotation
+// (p = R * (x - position)).
+#define kMaxBodies 16
+uniform int uBodyCount;
+uniform vec4 uBodyA[kMaxBodies];
+uniform vec4 uBodyB[kMaxBodies];
+uniform vec4 uBodyC[kMaxBodies];
+uniform mat3 uBodyR[kMaxBodies];
+#endif
+
 const float kPi = 3.14159265;
 const float kNoHit = -1.0;
 const float kBentSpread = 12.0;  // footprint growth of reflected/refracted rays (a ball lens magnifies ~this much)
@@ -197,6 +214,147 @@ bool groundHit(vec3 ro, vec3 rd, out float t) {
   return t > 0.0;
 }
 
+#if EDDY_BODIES
+// The bodies' signed distances, positive outside the solid, exactly as the simulation defines them
+// (sim/bodies/shapes.h) in the body's frame.
+float sdBox(vec3 p, vec3 b) {
+  vec3 q = abs(p) - b;
+  return length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0);
+}
+
+// Per shape, in the body's frame p, with b = (size, thickness).
+float sdSphere(vec3 p, vec4 b) { return length(p) - b.x; }
+float sdCapsule(vec3 p, vec4 b) {
+  p.y -= clamp(p.y, -b.y, b.y);
+  return length(p) - b.x;
+}
+float sdCylinder(vec3 p, vec4 b) {
+  vec2 d = abs(vec2(length(p.xz), p.y)) - b.xy;
+  return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
+}
+float sdOpenBox(vec3 p, vec4 b) {  // walls and floor outside the cavity, open at +y
+  vec3 e = b.xyz;
+  float t = b.w;
+  float outer = sdBox(p - vec3(0.0, -0.5 * t, 0.0), vec3(e.x + t, e.y + 0.5 * t, e.z + t));
+  float cavity = sdBox(p - vec3(0.0, e.y + t, 0.0), vec3(e.x, 2.0 * e.y + t, e.z));
+  return max(outer, -cavity);
+}
+float sdBowl(vec3 p, vec4 b) {  // hemispherical shell opening to +y
+  float m = b.x + 0.5 * b.w;
+  vec2 q = vec2(length(p.xz), p.y);
+  return (q.y > 0.0 ? length(q - vec2(m, 0.0)) : abs(length(q) - m)) - 0.5 * b.w;
+}
+float sdTank(vec3 p, vec4 b) { return max(sdBox(p, b.xyz + b.w), -sdBox(p, b.xyz)); }  // closed
+
+vec3 bodyLocal(int i, vec3 x) { return uBodyR[i] * (x - uBodyA[i].xyz); }
+
+// Body i's distance (only the shapes present are compiled).
+float bodyDistance(int i, vec3 x) {
+  vec3 p = bodyLocal(i, x);
+  vec4 b = uBodyB[i];
+  int shape = int(uBodyA[i].w);
+  float d = 1e30;
+#if (EDDY_BODIES & 2) != 0
+  if (shape == 1) d = sdSphere(p, b);
+#endif
+#if (EDDY_BODIES & 4) != 0
+  if (shape == 2) d = sdBox(p, b.xyz);
+#endif
+#if (EDDY_BODIES & 8) != 0
+  if (shape == 3) d = sdCapsule(p, b);
+#endif
+#if (EDDY_BODIES & 16) != 0
+  if (shape == 4) d = sdCylinder(p, b);
+#endif
+#if (EDDY_BODIES & 32) != 0
+  if (shape == 5) d = sdOpenBox(p, b);
+#endif
+#if (EDDY_BODIES & 64) != 0
+  if (shape == 6) d = sdBowl(p, b);
+#endif
+#if (EDDY_BODIES & 128) != 0
+  if (shape == 7) d = sdTank(p, b);
+#endif
+  return d;
+}
+
+// The nearest body's distance at x and its index. (One loop over the bodies with every present shape's branch
+// measured faster on llvmpipe than a loop per shape over bodies sorted by shape.)
+float bodiesDistance(vec3 x, out int index) {
+  float best = 1e30;
+  index = -1;
+  for (int i = 0; i < uBodyCount; ++i) {
+    float d = bodyDistance(i, x);
+    if (d < best) best = d, index = i;
+  }
+  return best;
+}
+
+// Ray parameter span [near, far] (near >= 0) over the bodies' bounding spheres: outside it no body lies, so a
+// ray that misses them all marches zero steps. Empty when near > far.
+vec2 bodySpan(vec3 ro, vec3 rd) {
+  float near = 1e30, far = -1.0;
+  for (int i = 0; i < uBodyCount; ++i) {
+    vec3 oc = ro - uBodyA[i].xyz;
+    float r = uBodyC[i].w, b = dot(oc, rd), disc = b * b - (dot(oc, oc) - r * r);
+    if (disc > 0.0) {
+      float s = sqrt(disc);
+      near = min(near, -b - s);
+      far = max(far, -b + s);
+    }
+  }
+  return vec2(max(near, 0.0), far);
+}
+
+// Sphere tracing of the bodies' union (the distances are exact or, for the shells, bounds: a step never
+// passes a surface) up to tMax; a hit within a tenth of a pixel's footprint. Returns the ray parameter and the
+// body, or kNoHit.
+float traceBodies(vec3 ro, vec3 rd, float tMax, out int index) {
+  index = -1;
+  vec2 span = bodySpan(ro, rd);
+  float t = span.x, far = min(span.y, tMax);
+  for (int s = 0; s < 160 && t <= far; ++s) {
+    int i;
+    float d = bodiesDistance(ro + rd * t, i);
+    if (d < max(1e-5, 0.1 * uPixelAngle * t)) {
+      index = i;
+      return t;
+    }
+    t += d;
+  }
+  return kNoHit;
+}
+
+// traceBodies up to the ground: what lies below it is hidden.
+float traceBodiesAboveGround(vec3 ro, vec3 rd, out int index) {
+  float tGround;
+  return traceBodies(ro, rd, groundHit(ro, rd, tGround) ? tGround : 1e30, index);
+}
+
+// Soft shadow of the bodies towards the sun from p (penumbra from the closest approach along the ray).
+float bodyShadow(vec3 p) {
+  vec2 span = bodySpan(p, uSunDir);
+  float res = 1.0, t = max(span.x, 1e-4);
+  for (int s = 0; s < 64 && t <= span.y; ++s) {
+    int i;
+    float d = bodiesDistance(p + uSunDir * t, i);
+    if (d < 1e-5) return 0.0;
+    res = min(res, 16.0 * d / t);
+    t += max(d, 1e-4);
+  }
+  return clamp(res, 0.0, 1.0);
+}
+
+vec3 bodyNormal(int i, vec3 p) {
+  // Tetrahedral central differences of the one body that was hit (4 evaluations).
+  const vec2 k = vec2(1.0, -1.0);
+  float h = 1e-4 * max(1.0, length(p - uEye));
+  vec3 g = k.xyy * bodyDistance(i, p + k.xyy * h) + k.yyx * bodyDistance(i, p + k.yyx * h) +
+           k.yxy * bodyDistance(i, p + k.yxy * h) + k.xxx * bodyDistance(i, p + k.xxx * h);
+  return safeNormalize(g, uSunDir);
+}
+#endif
+
 float pow8(float x) {  // pow() is exp2(log2()) on llvmpipe: squaring is far cheaper
   x *= x;
   x *= x;
@@ -229,7 +387,8 @@ float softShadow(vec3 p) {
 }
 
 // `spread` widens the pixel footprint for rays bent by the curved liquid surface, whose beams diverge faster.
-vec3 ground(vec3 p, float t, float grazing, float spread, bool withShadow) {
+// bodyShadows: the bodies' shadow too (with EDDY_BODIES; not for reflections, to save their march).
+vec3 ground(vec3 p, float t, float grazing, float spread, bool withShadow, bool bodyShadows) {
   vec2 cell = floor(p.xz / uCheckerSize);
   vec3 base = mod(cell.x + cell.y, 2.0) < 0.5 ? uGroundA : uGroundB;
   // Far or grazing squares shrink below a pixel: fade to their mean instead of aliasing.
@@ -243,13 +402,51 @@ vec3 ground(vec3 p, float t, float grazing, float spread, bool withShadow) {
     vec3 through = EDDY_REFRACTION != 0 ? 0.5 * uLiquidColor : vec3(0.0);
     sun *= mix(through, vec3(1.0), lit);
   }
+#if EDDY_BODIES
+  if (bodyShadows) sun *= bodyShadow(p);
+#endif
   vec3 c = base * (sun + ambientLight());
   return mix(c, uSkyHorizon, 1.0 - exp(-0.015 * t));  // aerial perspective hides the plane's far edge
 }
 
-vec3 environment(vec3 ro, vec3 rd, float spread, bool withShadow) {
+vec3 environment(vec3 ro, vec3 rd, float spread, bool withShadow, bool bodyShadows) {
   float t;
-  return groundHit(ro, rd, t) ? ground(ro + rd * t, t, -rd.y, spread, withShadow) : sky(rd);
+  return groundHit(ro, rd, t) ? ground(ro + rd * t, t, -rd.y, spread, withShadow, bodyShadows) : sky(rd);
+}
+
+#if EDDY_BODIES
+// An opaque body hit at ray parameter t: its albedo lit by the sun (Lambert, shadowed by the bodies and, with
+// withShadow, by the liquid as the ground is), the sky's ambient term, and a faint Blinn-Phong highlight (a
+// dielectric's 4% at normal incidence); aerial perspective as on the ground.
+vec3 shadeBody(int i, vec3 ro, vec3 rd, float t, bool withShadow) {
+  vec3 p = ro + rd * t;
+  vec3 n = bodyNormal(i, p);
+  if (dot(n, rd) > 0.0) n = -n;  // a ray that starts inside a body sees its inside
+  vec3 albedo = uBodyC[i].rgb;
+  float cosSun = max(dot(n, uSunDir), 0.0);
+  vec3 sun = uSunColor * cosSun;
+  if (cosSun > 0.0) {
+    sun *= bodyShadow(p + n * max(1e-3, uPixelAngle * t));
+    if (withShadow) {
+      vec3 through = EDDY_REFRACTION != 0 ? 0.5 * uLiquidColor : vec3(0.0);
+      sun *= mix(through, vec3(1.0), softShadow(p));
+    }
+  }
+  vec3 h = normalize(uSunDir - rd);
+  const float kShine = 48.0;
+  float lobe = (kShine + 8.0) / (8.0 * kPi) * pow(max(dot(n, h), 0.0), kShine);
+  vec3 c = albedo * (sun / kPi + ambientLight()) + 0.04 * lobe * sun;
+  return mix(c, uSkyHorizon, 1.0 - exp(-0.015 * t));
+}
+#endif
+
+// What a ray from ro along rd sees past the liquid: the body it meets first (tBody, body: from traceBodies,
+// with EDDY_BODIES), else the ground or the sky.
+vec3 background(vec3 ro, vec3 rd, float spread, bool withShadow, float tBody, int body) {
+#if EDDY_BODIES
+  if (tBody >= 0.0) return shadeBody(body, ro, rd, tBody, withShadow);
+#endif
+  return environment(ro, rd, spread, withShadow, true);
 }
 
 float schlick(float cosTheta) {
@@ -269,12 +466,28 @@ void refractThrough(vec3 p, vec3 rd, vec3 n, out vec3 exitP, out vec3 exitDir, o
   // (e.g. along -n) would shift the whole transmitted image.
   vec3 q = p + dir * (2.0 * exitEpsilon / max(-dot(dir, n), 0.25));
   vec2 range = gridInterval(q, dir);
+  float tStop = range.y;
+#if EDDY_BODIES
+  // A body inside the liquid, met before the ray leaves it, ends the refracted ray there: the ray goes on
+  // unbent from that point, and the through ray's body trace finds the body at once.
+  int body;
+  float tBody = traceBodies(q, dir, range.y, body);
+  if (tBody >= 0.0) tStop = tBody;
+#endif
   float t = 0.0, d = 0.0;
   for (int i = 0; i < uMaxInsideSteps; ++i) {
     d = -sdf(q + dir * t);  // distance to the surface from inside
-    if (d < exitEpsilon || t > range.y) break;
+    if (d < exitEpsilon || t > tStop) break;
     t += min(d, uMaxStep) * uStepScale;
   }
+#if EDDY_BODIES
+  if (tBody >= 0.0 && t + max(d, 0.0) >= tBody) {
+    exitP = q + dir * tBody;
+    exitDir = dir;
+    transmittance = exp2(-uSigma * tBody);
+    return;
+  }
+#endif
   // The loose threshold stops up to exitEpsilon short of the surface: the last sampled distance closes the gap
   // at no extra fetch (a 0.2-cell exit error moved a ball lens's image by ~2 px).
   t = min(t + max(d, 0.0), range.y);
@@ -363,8 +576,16 @@ void main() {
 
   int steps = 0;
   float tHit = kNoHit;
+#if EDDY_BODIES
+  // The bodies first: the liquid is traced only up to the nearest one (nearest hit wins).
+  int body;
+  float tBody = traceBodiesAboveGround(uEye, rd, body);
+#endif
   if (uHasSurface) {
     vec2 range = gridInterval(uEye, rd);
+#if EDDY_BODIES
+    if (tBody >= 0.0) range.y = min(range.y, tBody);
+#endif
     if (range.x <= range.y) tHit = traceSurface(uEye, rd, range, uMaxSteps, steps);
   }
   float tGround;
@@ -401,7 +622,7 @@ void main() {
     if (hit) {
       vec3 v = -rd;
       float fresnel = schlick(dot(n, v));
-      vec3 reflected = environment(p + n * (2.0 * uHitEpsilon), reflect(rd, n), kBentSpread, false);
+      vec3 reflected = environment(p + n * (2.0 * uHitEpsilon), reflect(rd, n), kBentSpread, false, false);
       vec3 body = uLiquidColor * (uSunColor * max(dot(n, uSunDir), 0.0) / kPi + ambientLight());
       vec3 h = normalize(uSunDir + v);
       // Energy-normalised Blinn-Phong lobe, weighted by Fresnel at the half vector.
@@ -417,11 +638,27 @@ void main() {
 #endif
       surface = (1.0 - fresnel) * body + fresnel * reflected + specular;
     }
+#if EDDY_BODIES
+    // Past the liquid, the refracted ray meets the bodies too (a miss already traced them along rd; without
+    // refraction nothing comes through).
+#if EDDY_REFRACTION
+    if (hit) tBody = traceBodiesAboveGround(throughRo, throughRd, body);
+#else
+    if (hit) tBody = kNoHit;
+#endif
+    vec3 c = surface + throughWeight * background(throughRo, throughRd, hit ? kBentSpread : 1.0,
+                                                  !hit && EDDY_GROUND_SHADOW != 0, tBody, body);
+#else
     vec3 c = surface + throughWeight * environment(throughRo, throughRd, hit ? kBentSpread : 1.0,
-                                                   !hit && EDDY_GROUND_SHADOW != 0);
+                                                   !hit && EDDY_GROUND_SHADOW != 0, true);
+#endif
 #if EDDY_SMOKE || EDDY_FIRE
-    // The volume in front of what the ray meets: the liquid's surface, else the ground, else the sky.
+    // The volume in front of what the ray meets: the liquid's surface, else a body, else the ground, else the
+    // sky.
     float tEnd = hit ? tHit : (groundHit(uEye, rd, tGround) ? tGround : 1e30);
+#if EDDY_BODIES
+    if (!hit && tBody >= 0.0) tEnd = tBody;
+#endif
     c = marchVolume(uEye, rd, tEnd, c);
 #endif
     fragColor = vec4(toneMap(c), 1.0);
