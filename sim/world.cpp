@@ -133,6 +133,12 @@ void World::loadBodies(SceneBodies scene, const Vortons& v, const std::string& f
   bodyViews_ = bodies_.views();
 }
 
+void World::placeBody(std::size_t i, const glm::vec3& position, const glm::vec3& velocity) {
+  if (i >= bodies_.bodies().size()) return;
+  bodies_.place(i, position, bodies_.bodies()[i].orientation, velocity);
+  bodyViews_ = bodies_.views();
+}
+
 void World::setVortons(Vortons v) {
   state_.vortons = std::move(v);
   state_.stats = StepStats{};

@@ -73,6 +73,9 @@ class World {
   const UniformGrid<float>& sdf() const { return state_.sdf; }
   const StepStats& stats() const { return state_.stats; }
   const BodySystem& bodies() const { return bodies_; }  // the solid bodies other than the plane
+  // Moves body i (0 <= i < bodies().bodies().size()) to `position` with `velocity` (the demo's drag: the
+  // velocity is what the fluid sees of the motion). Call between steps.
+  void placeBody(std::size_t i, const glm::vec3& position, const glm::vec3& velocity);
   nlohmann::json statsJson() const;                     // one stats.jsonl line
   Profiler& profiler() { return profiler_; }
   FrameView frameView() const;
