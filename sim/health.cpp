@@ -30,15 +30,16 @@ void checkHealth(const HealthInput& in, const HealthSettings& s) {
   // Round-off floor: a field that starts at rest has E ~ 0 and W ~ 0 for the first steps.
   const double scale =
       std::max({std::abs(in.initialEnergy), std::abs(in.buoyancyWork), in.peakEnergy, 1e-12});
-  if (in.kineticEnergy < -1e-2 * scale) {
+  if (s.energyDefined && in.kineticEnergy < -1e-2 * scale) {
     fail(in, "kinetic_energy = " + fmt(in.kineticEnergy) + " J is negative (budget " + fmt(budget) + " J)");
   }
-  if (!s.energyInjected && in.kineticEnergy > (1.0 + s.energyGrowth) * budget + 1e-3 * scale) {
+  if (s.energyDefined && !s.energyInjected &&
+      in.kineticEnergy > (1.0 + s.energyGrowth) * budget + 1e-3 * scale) {
     fail(in, "kinetic_energy = " + fmt(in.kineticEnergy) + " J exceeds the energy budget " + fmt(budget) +
                  " J (initial " + fmt(in.initialEnergy) + " J + buoyancy work " + fmt(in.buoyancyWork) +
                  " J) by more than health.energy_growth = " + fmt(s.energyGrowth));
   }
-  if (!s.energyInjected && s.window > 0.0 && in.windowSpan > 0.0) {
+  if (s.energyDefined && !s.energyInjected && s.window > 0.0 && in.windowSpan > 0.0) {
     const double work = std::max(0.0, in.buoyancyWork - in.windowWork);
     const double growth = in.kineticEnergy - in.windowEnergy - work;
     if (growth > s.energyGrowth * (in.windowEnergy + work) + 1e-4 * scale) {

@@ -32,6 +32,9 @@ struct HealthSettings {
   double maxStrainStep = 5.0;   // largest dt max|grad u| allowed
   double window = 5.0;          // s, the trailing window of the windowed energy budget; 0 = off
   bool energyInjected = false;  // operations add vortons: no closed budget
+  // false: the diagnostics' kinetic energy is not the flow's (the bodies' no-through flow is left out of
+  // it), so neither its sign nor its budget is checked.
+  bool energyDefined = true;
 };
 
 struct HealthInput {

@@ -89,11 +89,12 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   seed_ = seed;
   Tracers t;
   ops_.emitInitial(v, t);
-  // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for; so do
-  // bodies: the diagnostics' energy is the vorticity's in free space (or in the plane's half-space), which
-  // leaves out the bodies' no-through flow, and moving bodies do work on the fluid.
-  health_->setEnergyInjected(ops_.emitsVortons() || !bodies_.empty() ||
+  // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for. With
+  // bodies the diagnostics' energy (the vorticity's, in free space or the plane's half-space) leaves out
+  // their no-through flow, and moving bodies do work on the fluid: no energy check applies.
+  health_->setEnergyInjected(ops_.emitsVortons() ||
                              std::any_of(v.fuel.begin(), v.fuel.end(), [](double y) { return y > 0.0; }));
+  health_->setEnergyDefined(bodies_.empty());
   initialTracers_ = t;
   state_.tracers = std::move(t);
   if (maxExcess > 0.0f) params_.setDefault("surface.threshold", 0.5 * maxExcess);

@@ -33,6 +33,7 @@ void HealthStage::configure(const ParameterSet& p) {
   settings_ = bindings().read(p);
   settings_.minDt = p.spec("time.dt").minimum;
   settings_.energyInjected = energyInjected_;
+  settings_.energyDefined = energyDefined_;
   const VorticitySettings v = VorticitySource::bindings().read(p);
   buoyancy_ = v.gravity * v.baroclinicScale;
 }

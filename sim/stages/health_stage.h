@@ -25,6 +25,8 @@ class HealthStage final : public Stage {
   void run(SimState& state, StepContext& context) override;
   // Operations that add vortons (jets, emitters) inject energy: then no budget closes.
   void setEnergyInjected(bool injected) { energyInjected_ = injected; }
+  // Bodies: the diagnostics' energy leaves out their flow (HealthSettings::energyDefined).
+  void setEnergyDefined(bool defined) { energyDefined_ = defined; }
   // Step 0: the energy the budget starts from and the buoyancy power at x_0.
   void start(SimState& state);
   // The budget's running state (energy at step 0, peak, buoyancy power, the window's samples), for
@@ -38,6 +40,7 @@ class HealthStage final : public Stage {
   HealthSettings settings_;
   glm::vec3 buoyancy_{0.0f};  // g times vorticity.baroclinic, m/s^2
   bool energyInjected_ = false;
+  bool energyDefined_ = true;
   double initialEnergy_ = 0.0, peakEnergy_ = 0.0, power_ = 0.0;
   struct Sample {
     double time, energy, work;
