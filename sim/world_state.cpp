@@ -65,6 +65,22 @@ void World::writeState(ArchiveWriter& out) const {
   out.f64(s.thermo.totalFuelBurned);
   writeParticles(out, "vortons", state_.vortons, kVortonFields);
   writeParticles(out, "tracers", state_.tracers, kTracerFields);
+  // The bodies' motion (their shapes and fits come from the scene).
+  out.beginSection("bodies");
+  const std::vector<Body>& bodies = bodies_.bodies();
+  std::vector<glm::vec3> position, velocity, spin;
+  std::vector<glm::quat> orientation;
+  for (const Body& b : bodies) {
+    position.push_back(b.position);
+    orientation.push_back(b.orientation);
+    velocity.push_back(b.velocity);
+    spin.push_back(b.angularVelocity);
+  }
+  out.u64(bodies.size());
+  out.array(std::span<const glm::vec3>(position));
+  out.array(std::span<const glm::quat>(orientation));
+  out.array(std::span<const glm::vec3>(velocity));
+  out.array(std::span<const glm::vec3>(spin));
   ops_.writeState(out);
   health_->writeState(out);
 }
@@ -90,6 +106,29 @@ void World::readState(ArchiveReader& in) {
   }
   Vortons v = readParticles<Vortons>(in, "vortons", kVortonFields);
   Tracers t = readParticles<Tracers>(in, "tracers", kTracerFields);
+  in.expectSection("bodies");
+  std::vector<Body> bodies = bodies_.bodies();
+  const std::uint64_t count = in.u64();
+  if (count != bodies.size()) {
+    throw InputError(describe(
+        in.file(), "bodies",
+        "holds " + std::to_string(count) + " bodies; the scene has " + std::to_string(bodies.size())));
+  }
+  const auto position = in.array<glm::vec3>(count);
+  const auto orientation = in.array<glm::quat>(count);
+  const auto velocity = in.array<glm::vec3>(count);
+  const auto spin = in.array<glm::vec3>(count);
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (!std::isfinite(glm::dot(position[i], position[i])) ||
+        !std::isfinite(glm::dot(velocity[i], velocity[i])))
+      throw InputError(describe(in.file(), "bodies", "holds a non-finite body state"));
+    bodies[i].position = position[i];
+    bodies[i].orientation = orientation[i];
+    bodies[i].velocity = velocity[i];
+    bodies[i].angularVelocity = spin[i];
+  }
+  bodies_.setStates(bodies);
+  bodyViews_ = bodies_.views();
   ops_.readState(in);
   // The derived state is rebuilt from the particles (the rebuild leaves the clock alone), then the health
   // stage's running state is read back.

@@ -22,7 +22,7 @@ namespace eddy {
 
 class World;
 
-inline constexpr ArchiveKind kCheckpointKind{{'E', 'D', 'D', 'Y', 'C', 'K', 'P', 'T'}, 2, "checkpoint"};
+inline constexpr ArchiveKind kCheckpointKind{{'E', 'D', 'D', 'Y', 'C', 'K', 'P', 'T'}, 3, "checkpoint"};
 
 struct RunRecord {
   SceneFile scene;

@@ -104,6 +104,32 @@ TEST_P(CheckpointResume, RestoredWorldStepsOnBitwiseAsTheOneThatWroteIt) {
 }
 INSTANTIATE_TEST_SUITE_P(Solvers, CheckpointResume, ::testing::Values("treecode", "poisson", "direct"));
 
+// Moving bodies are state too: a dynamic ball, a spinning kinematic box and a plane, resumed bitwise.
+TEST(Checkpoint, MovingBodiesResumeBitwise) {
+  const SceneFile scene = parseScene(R"({"version": 1, "name": "bodies",
+    "parameters": {"time.dt": 0.01, "grid.spacing": 0.03, "walls.panel_spacing": 0.04},
+    "bodies": [{"type": "plane", "point": [0, -0.4, 0], "normal": [0, 1, 0]},
+               {"type": "sphere", "radius": 0.1, "position": [0.3, 0, 0], "motion": "dynamic", "density": 2500},
+               {"type": "box", "half_extents": [0.1, 0.05, 0.1], "position": [-0.3, 0, 0], "motion": "kinematic",
+                "velocity": [0, 0.2, 0], "angular_velocity": [0, 3, 0]}],
+    "emitters": [{"type": "density_ball", "center": [0, 0.3, 0], "radius": 0.12, "density_excess": 200,
+                  "spacing": 0.03}]})",
+                                     "bodies.json");
+  World a;
+  a.load(scene);
+  for (int n = 0; n < 10; ++n) a.step();
+  ArchiveWriter out;
+  a.writeState(out);
+  const Trajectory straight = continueFor(a, 10);
+  World b;
+  b.load(scene);
+  ArchiveReader in(out.bytes(), "state.ckpt");
+  b.readState(in);
+  const Trajectory resumed = continueFor(b, 10);
+  expectSame(straight, resumed);
+  EXPECT_GT(std::abs(double(a.bodies().bodies()[0].velocity.y)), 0.1);  // it fell
+}
+
 TEST(Checkpoint, ResumesWithAnotherThreadCount) {
   const SceneFile scene = busyScene("treecode");
   World a;
