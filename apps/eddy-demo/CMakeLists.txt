@@ -19,6 +19,8 @@ target_include_directories(eddy_imgui_glfw PUBLIC /usr/include/imgui/backends)
 target_link_libraries(eddy_imgui_glfw PUBLIC PkgConfig::IMGUI eddy_glad glfw)
 
 add_library(eddy_demo_ui STATIC
+  bodies_panel.cpp
+  body_picking.cpp
   demo_ui.cpp
   frame_capture.cpp
   parameter_panel.cpp

@@ -120,6 +120,8 @@ void DemoUi::takeSnapshot() {
   if (s.sceneSerial != lastSceneSerial_) {
     lastSceneSerial_ = s.sceneSerial;
     try {
+      selectedBody_ = -1;  // another scene, other bodies
+      drag_.active = false;
       home_ = readCamera(s.scene.camera, s.scene.path);
       orbit_ = OrbitCamera(home_);
       moved_ = false;
@@ -180,7 +182,9 @@ void DemoUi::frame(int width, int height) {
   drawRenderPanel();
   drawProfilerPanel();
   drawPlotsPanel();
+  drawBodiesPanel();
   drawHelpPanel();
+  drawBodyMarker(width, height);
 }
 
 void DemoUi::handleInput(int width, int height) {
@@ -215,18 +219,21 @@ void DemoUi::handleInput(int width, int height) {
     }
     if (pressed(kKeyEscape)) quit_ = true;
   }
+  // Bodies first: a Ctrl + left drag that moves a body is not also an orbit.
+  handleBodyMouse(width, height);
   if (!io.WantCaptureMouse) {
-    // Drags move the scene with the mouse: the eye goes the opposite way.
+    // Drags move the scene with the mouse: the eye goes the opposite way. Ctrl + left belongs to the bodies.
     const ImVec2 d = io.MouseDelta;
     const bool moved = d.x != 0.0f || d.y != 0.0f;
     const float h = float(std::max(height, 1));
-    if (ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && moved && !io.KeyShift) {
+    const bool bodyGesture = drag_.active || io.KeyCtrl;
+    if (ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f) && moved && !io.KeyShift && !bodyGesture) {
       orbit_.orbit(-d.x * kRadiansPerPixel, d.y * kRadiansPerPixel);
       moved_ = true;
     }
     if (moved && (ImGui::IsMouseDragging(ImGuiMouseButton_Right, 0.0f) ||
                   ImGui::IsMouseDragging(ImGuiMouseButton_Middle, 0.0f) ||
-                  (io.KeyShift && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f)))) {
+                  (io.KeyShift && !bodyGesture && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f)))) {
       orbit_.pan(-d.x / h, d.y / h);
       moved_ = true;
     }
@@ -716,6 +723,9 @@ void DemoUi::drawHelpPanel() {
   ImGui::BulletText("left drag: orbit around the target");
   ImGui::BulletText("right or middle drag, Shift+left drag: pan");
   ImGui::BulletText("wheel: dolly in / out");
+  ImGui::BulletText("left click on a body: select it (Bodies panel)");
+  ImGui::BulletText("Ctrl+left drag: move the body under the mouse (else the selected one)");
+  ImGui::TextUnformatted("    facing the camera; let go, a dynamic body rests, others keep their velocity");
   ImGui::End();
 }
 

@@ -7,7 +7,12 @@
 // step-in-flight indicator, save scene, screenshot, record: PNG sequence, mp4, mesh, vdb, particles),
 // Parameters (generated from the declared ParameterSet), Render (view, optics, environment, debug views and
 // overlays), Profiler (per-stage ms this step and averaged, as bars), Plots (energy, impulse, max |omega|,
-// vortons, SDF time over steps), Help (key map and mouse).
+// vortons, SDF time over steps), Bodies (the scene's solid bodies, live, the selected one's position and
+// velocity editable), Help (key map and mouse).
+// Bodies in the view: a left click selects the body under the mouse (nothing: none); Ctrl + left drag moves
+// the body under the mouse (else the selected one) in the plane through its centre facing the camera, with
+// the drag's velocity (body_picking.h); on release a dynamic body is left at rest, a static or kinematic one
+// gets back the velocity it had. Every change goes through SimulationThread::placeBody, between steps.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +22,7 @@
 #include <vector>
 
 #include "apps/common/exports.h"
+#include "apps/eddy-demo/body_picking.h"
 #include "apps/eddy-demo/parameter_panel.h"
 #include "apps/eddy-demo/simulation_thread.h"
 #include "engine/parameters.h"
@@ -92,6 +98,12 @@ class DemoUi {
   // The renderer reports the overlays' colour-map ranges (the colour bar has no text of its own).
   void reportOverlayInfo(const OverlayInfo& info) { overlayInfo_ = info; }
 
+  // The body selected in the Bodies panel or the view (index into SimulationFrame::bodies), -1 for none.
+  int selectedBody() const { return selectedBody_; }
+  void selectBody(int index);  // -1, or an index past the current frame's bodies: none
+  bool draggingBody() const { return drag_.active; }
+  int bodiesPanelRows() const { return bodiesPanelRows_; }  // rows the Bodies panel listed this frame
+
   // The parameter panel as drawn this frame (widget count and rectangles, for tests).
   const ParameterPanelResult& parameterPanel() const { return parameterPanel_; }
   const ParameterSet& shownParameters() const { return shown_; }
@@ -135,6 +147,12 @@ class DemoUi {
   };
   void takeSnapshot();
   void handleInput(int width, int height);
+  void handleBodyMouse(int width, int height);
+  void beginBodyDrag(std::size_t index, const Ray& ray);
+  void updateBodyDrag(const Ray& ray, float seconds);
+  void endBodyDrag();
+  void drawBodyMarker(int width, int height);
+  void drawBodiesPanel();
   void drawSimulationPanel();
   void drawParametersPanel();
   void drawRenderPanel();
@@ -185,6 +203,25 @@ class DemoUi {
   std::deque<std::vector<double>> stageHistory_;  // last steps' ms per stage, for the averages
   double renderMs_ = 0.0;
   OverlayInfo overlayInfo_;
+
+  // Bodies: the selection, the view's drag and the panel's fields (the UI's copy of the selected body's
+  // position and velocity, refreshed from snapshots when caught up and not being edited).
+  struct BodyDrag {
+    bool active = false, sent = false;
+    std::size_t index = 0;
+    std::uint64_t loadSerial = 0;
+    DragPlane plane;
+    glm::vec3 offset{0.0f};           // body centre - the plane point under the mouse at the start
+    glm::vec3 target{0.0f};           // where the drag puts the centre now
+    glm::vec3 releaseVelocity{0.0f};  // what placeBody gets on release
+    DragVelocity velocity;
+    glm::vec3 sentPosition{0.0f}, sentVelocity{0.0f};
+  };
+  int selectedBody_ = -1, bodiesPanelRows_ = 0;
+  BodyDrag drag_;
+  bool viewPress_ = false;  // the left button went down over the view (not a panel)
+  bool bodyFieldsActive_ = false;
+  float bodyPosition_[3] = {0.0f, 0.0f, 0.0f}, bodyVelocity_[3] = {0.0f, 0.0f, 0.0f};
 };
 
 }  // namespace eddy

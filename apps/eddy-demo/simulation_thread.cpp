@@ -108,6 +108,14 @@ void SimulationThread::setParameter(const std::string& name, const nlohmann::jso
   push(std::move(c));
 }
 
+void SimulationThread::placeBody(std::size_t index, const glm::vec3& position, const glm::vec3& velocity) {
+  Command c{Command::Kind::PlaceBody};
+  c.index = index;
+  c.position = position;
+  c.velocity = velocity;
+  push(std::move(c));
+}
+
 void SimulationThread::setSpeed(double speed) {
   Command c{Command::Kind::Speed};
   c.number = speed;
@@ -170,6 +178,12 @@ void SimulationThread::copyParticles(SimulationFrame& f) const {
   f.hasParticles = true;
 }
 
+void SimulationThread::copyBodies(SimulationFrame& f) const {
+  const FrameView v = world_->frameView();
+  f.bodies.assign(v.bodies.begin(), v.bodies.end());
+  f.bodyStates = world_->bodies().bodies();
+}
+
 void SimulationThread::publish(bool newFrame, double wallMs) {
   // Runs on the simulation thread between steps: the World is quiescent, copying it is safe without a lock.
   if (newFrame) {
@@ -186,7 +200,7 @@ void SimulationThread::publish(bool newFrame, double wallMs) {
     f->vortonPositions.assign(v.vortonPositions.begin(), v.vortonPositions.end());
     f->vortonVorticity.assign(v.vortonVorticity.begin(), v.vortonVorticity.end());
     f->tracerPositions.assign(v.tracerPositions.begin(), v.tracerPositions.end());
-    f->bodies.assign(v.bodies.begin(), v.bodies.end());
+    copyBodies(*f);
     if (v.velocity) {
       f->velocity = *v.velocity;
       f->hasVelocity = true;
@@ -239,7 +253,7 @@ void SimulationThread::run() {
       }
       inFlight_ = true;
       lock.unlock();
-      bool newFrame = false;
+      bool newFrame = false, bodiesMoved = false;
       const auto start = Clock::now();
       for (Command& c : batch) {
         try {
@@ -282,6 +296,11 @@ void SimulationThread::run() {
             }
             case Command::Kind::Set:
               world_->parameters().set(c.text, c.value, "demo");
+              break;
+            case Command::Kind::PlaceBody:
+              if (!loaded_ || c.index >= world_->bodies().bodies().size()) break;
+              world_->placeBody(c.index, c.position, c.velocity);
+              bodiesMoved = true;
               break;
             case Command::Kind::Play: {
               std::lock_guard g(mutex_);
@@ -326,6 +345,13 @@ void SimulationThread::run() {
         }
         std::lock_guard g(mutex_);
         ++applied_;
+      }
+      // Bodies placed without a load or reset: the frame shows the same step with the bodies where they are
+      // now (a copy, as frames never change once published; its stats and timings stay the step's).
+      if (bodiesMoved && !newFrame && frame_) {
+        auto f = std::make_shared<SimulationFrame>(*frame_);
+        copyBodies(*f);
+        frame_ = std::move(f);
       }
       // Always publish: commandsApplied (and maybe playing or the parameters) changed; a new frame only when
       // the World's state did.

@@ -2,7 +2,8 @@
 // snapshots (in the manner of Omega3D's Simulation: the UI polls and keeps drawing while a step runs).
 //
 // Promises:
-// - Commands (load, play, pause, step, reset, set parameter, speed, full particles) are queued and applied
+// - Commands (load, play, pause, step, reset, set parameter, place body, speed, full particles) are queued
+// and applied
 //   in order on the simulation thread, only between steps; a step never sees a half-applied command. A step
 //   request is a barrier: commands queued after stepOnce(n) apply after those n steps (so "set, step, set,
 //   step" runs each step with its own value); while playing, all queued commands apply before the next step.
@@ -16,7 +17,8 @@
 //   lastError(); the thread keeps running. A scene that fails inside World::load sends the World back to the
 //   previous scene at its step 0 (edits since its load are lost), so frame and parameters stay consistent.
 // Cost: one publish copies the grids (~8 MB for 128^3 floats each) once per step; the full particle copies
-// (48 bytes per vorton, 20 per tracer) only while asked for.
+// (48 bytes per vorton, 20 per tracer) only while asked for. A placed body between steps copies the current
+// frame once per batch of commands (the Bodies panel's drag sends at most one per UI frame).
 #pragma once
 
 #include <condition_variable>
@@ -34,6 +36,7 @@
 #include "engine/frame_view.h"
 #include "engine/scene.h"
 #include "engine/uniform_grid.h"
+#include "sim/bodies/bodies.h"
 #include "sim/vortons.h"
 
 namespace eddy {
@@ -53,6 +56,9 @@ struct SimulationFrame {
   std::vector<float> vortonVorticity;
   std::vector<glm::vec3> tracerPositions;
   std::vector<BodyView> bodies;
+  // World::bodies().bodies() as of this frame, index for index with `bodies`: what the view lacks (name,
+  // motion kind, density, restitution) for the Bodies panel.
+  std::vector<Body> bodyStates;
   UniformGrid<glm::vec3> velocity;  // the lattice velocity, when the World offers one (hasVelocity)
   bool hasVelocity = false;
   // Every field of the particles (the particles export), filled only while setFullParticles(true) is on.
@@ -100,6 +106,11 @@ class SimulationThread {
   void stepOnce(int steps = 1);  // pauses and runs `steps` more steps
   void reset();                  // back to the loaded state, keeping the current parameter values
   void setParameter(const std::string& name, const nlohmann::json& value);
+  // Moves body `index` (of SimulationFrame::bodies) to `position` with `velocity` (World::placeBody): the
+  // Bodies panel's edits and the view's drag. The next snapshot's frame shows the body there (a copy of the
+  // current frame with the bodies replaced, when no step ran in between); an index past the scene's bodies
+  // does nothing.
+  void placeBody(std::size_t index, const glm::vec3& position, const glm::vec3& velocity);
   // Playback speed: simulated seconds per wall second while playing; 0 = as fast as the steps go.
   void setSpeed(double speed);
   // Whether frames carry full copies of the vortons and tracers (SimulationFrame::vortons, tracers,
@@ -127,19 +138,22 @@ class SimulationThread {
   // One queued command. The World-changing kinds run on the simulation thread without the lock; the flag
   // kinds (play, pause, speed) under it. Both only between steps.
   struct Command {
-    enum class Kind { Load, LoadFile, Play, Pause, Toggle, Step, Reset, Set, Speed, Particles };
+    enum class Kind { Load, LoadFile, Play, Pause, Toggle, Step, Reset, Set, PlaceBody, Speed, Particles };
     explicit Command(Kind k) : kind(k) {}
     Kind kind;
     SceneFile scene;
     std::string text;  // path for LoadFile, name for Set
     nlohmann::json value;
     std::uint64_t seed = 1;
-    double number = 0.0;  // steps for Step, speed for Speed, 1 (on) or 0 for Particles
+    double number = 0.0;                       // steps for Step, speed for Speed, 1 (on) or 0 for Particles
+    std::size_t index = 0;                     // PlaceBody: the body
+    glm::vec3 position{0.0f}, velocity{0.0f};  // PlaceBody
   };
   void push(Command c);
   void run();
   void publish(bool newFrame, double wallMs);
   void copyParticles(SimulationFrame& f) const;
+  void copyBodies(SimulationFrame& f) const;
   void fail(const std::string& message);
 
   mutable std::mutex mutex_;
