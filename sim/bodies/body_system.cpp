@@ -246,6 +246,18 @@ void BodySystem::Points::push(const glm::vec3& p, float c2) {
   core2.push_back(c2);
 }
 
+void BodySystem::place(std::size_t i, const glm::vec3& position, const glm::quat& orientation,
+                        const glm::vec3& velocity) {
+  Body& b = bodies_[i];
+  b.position = position;
+  b.orientation = orientation;
+  b.velocity = velocity;
+  // A fit that holds the plane's images holds them for where the body was: refit it without them (once),
+  // so that the sweeps couple it to the plane wherever it goes.
+  if (boundaries_[i].imaged) boundaries_[i].build(b.geometry, spacing_, b.name, nullptr);
+  refresh();
+}
+
 void BodySystem::refresh() {
   collocation_.clear();
   collocationNormal_.clear();
@@ -383,7 +395,8 @@ void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream
   // Block Gauss-Seidel over the bodies: each fits what the vortons, the stream and the other bodies' (and
   // the images' not already in its fit) current sources leave on it. One body whose fit holds its image
   // needs no sweep; otherwise sweeps run until the strengths change by less than 1e-4 of their size.
-  const bool coupled = nb > 1 || (plane_ && !boundaries_[0].imaged);
+  bool coupled = nb > 1;
+  for (std::size_t b = 0; b < nb; ++b) coupled = coupled || (plane_ && !boundaries_[b].imaged);
   const int maxSweeps = coupled ? 8 : 1;
   std::vector<double> previous;
   for (int sweep = 0; sweep < maxSweeps; ++sweep) {

@@ -75,12 +75,7 @@ class BodySystem {
   bool empty() const { return bodies_.empty(); }
   // Places body i (the demo's drag): its position, orientation and velocity, from now on. A dynamic body
   // goes on from there under its forces.
-  void place(std::size_t i, const glm::vec3& position, const glm::quat& orientation, const glm::vec3& velocity) {
-    bodies_[i].position = position;
-    bodies_[i].orientation = orientation;
-    bodies_[i].velocity = velocity;
-    refresh();
-  }
+  void place(std::size_t i, const glm::vec3& position, const glm::quat& orientation, const glm::vec3& velocity);
   // Puts the bodies back in the given states (positions, velocities; the shapes are the loaded ones).
   void setStates(const std::vector<Body>& states) {
     bodies_ = states;
