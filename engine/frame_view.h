@@ -30,7 +30,10 @@ struct Camera {
 //   OpenBox  : size = the cavity's half extents, open at +y; walls and floor `thickness` thick outside it
 //   Bowl     : size.x = the inner radius of a hemispherical shell opening to +y, `thickness` thick
 //   Tank     : size = the closed cavity's half extents; walls `thickness` thick outside it
-enum class BodyShape : int { Plane = 0, Sphere, Box, Capsule, Cylinder, OpenBox, Bowl, Tank };
+//   Mesh     : a closed triangle mesh; size = the half extents of a box about the origin that holds it, and
+//              `sdf` its signed distance on a lattice in the body's frame (outside the lattice's box the
+//              distance is that of the box combined with the box's boundary value)
+enum class BodyShape : int { Plane = 0, Sphere, Box, Capsule, Cylinder, OpenBox, Bowl, Tank, Mesh };
 struct BodyView {
   BodyShape shape = BodyShape::Sphere;
   glm::vec3 position{0.0f};
@@ -40,6 +43,11 @@ struct BodyView {
   glm::vec3 velocity{0.0f};         // of the body's origin (m/s), for the debug overlay
   glm::vec3 angularVelocity{0.0f};  // rad/s
   glm::vec3 color{0.6f};            // linear RGB albedo
+  // Mesh only: the body-frame signed distance lattice (shared by every body of the same mesh and scale; it
+  // lives as long as the bodies, and its contents never change once built), else null; and a number unique
+  // to that lattice and its contents (the renderer's texture cache keys on it with the address).
+  const UniformGrid<float>* sdf = nullptr;
+  std::uint64_t sdfId = 0;
 };
 
 struct FrameView {

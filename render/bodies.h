@@ -31,6 +31,9 @@ inline float bodyBoundingRadius(const BodyView& b) {
       return e.x + t;
     case BodyShape::Tank:
       return glm::length(e + t);
+    // size: the half extents of a box about the origin that holds the mesh.
+    case BodyShape::Mesh:
+      return glm::length(e);
     case BodyShape::Plane:
       break;
   }

@@ -69,6 +69,10 @@ float OffscreenRenderer::measuredLipschitz() const {
   return raymarcher_->measuredLipschitz();
 }
 
+std::size_t OffscreenRenderer::meshUploads() const {
+  return raymarcher_->meshUploads();
+}
+
 std::string OffscreenRenderer::glVersion() const {
   return context_->glVersion();
 }

@@ -3,6 +3,7 @@
 // shaders (llvmpipe JIT; other views compile on first use); frame costs are in docs/benchmarks-render.md.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -42,6 +43,8 @@ class OffscreenRenderer {
   // Colour-map ranges of the last render's overlays, and the Lipschitz bound its SDF upload measured.
   const OverlayInfo& overlayInfo() const;
   float measuredLipschitz() const;
+  // How many mesh bodies' lattices the renderer has copied into textures so far (Raymarcher::meshUploads).
+  std::size_t meshUploads() const;
 
  private:
   OffscreenRenderer() = default;

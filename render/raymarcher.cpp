@@ -41,6 +41,7 @@ struct Raymarcher::Program {
   GLint smokeExtinction, smokeAlbedo, phaseG, blackbodyMap, ambientTemperature, fireVisible, fireInvScale;
   GLint fireExponent, fireIntensity, flameWeight, flameInvReference;
   GLint bodyCount, bodyA, bodyB, bodyC, bodyR;
+  GLint meshSdf[kMaxMeshTextures], meshLo, meshHi, meshTexScale, meshTexOffset;
   ~Program() {
     if (id) glDeleteProgram(id);
   }
@@ -52,8 +53,9 @@ void setVec3(GLint location, const glm::vec3& v) {
   glUniform3f(location, v.x, v.y, v.z);
 }
 
-// Texture units: the SDF and its gradients first (as always), then the volume fields and the blackbody table.
-constexpr int kSmokeUnit = 2, kTemperatureUnit = 3, kFlameUnit = 4, kBlackbodyUnit = 5;
+// Texture units: the SDF and its gradients first (as always), then the volume fields and the blackbody table,
+// then the mesh bodies' lattices (kMaxMeshTextures of them).
+constexpr int kSmokeUnit = 2, kTemperatureUnit = 3, kFlameUnit = 4, kBlackbodyUnit = 5, kMeshUnit = 6;
 constexpr int kBlackbodyTexels = 512;
 
 glm::vec3 sunDirection(const RenderSettings& settings) {
@@ -64,7 +66,7 @@ glm::vec3 sunDirection(const RenderSettings& settings) {
 }  // namespace
 
 const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, int pass, int volume,
-                                               unsigned bodies) {
+                                               unsigned bodies, int meshes) {
   const int view = std::clamp(static_cast<int>(settings.view), 0, 3);
   // The switches only change the shaded view; debug views share one variant each.
   const bool shaded = view == 0, refraction = shaded && settings.refraction,
@@ -73,11 +75,13 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   // Volume switches (bit 0 smoke, 1 fire, 2 flame) only for the shaded view.
   volume = shaded ? (volume & 7) : 0;
   // Body shapes (bit k: BodyShape k; planes are the ground) likewise.
-  bodies = shaded ? (bodies & 0xFEu) : 0u;
+  bodies = shaded ? (bodies & 0x1FEu) : 0u;
+  // Mesh texture slots: only with mesh bodies.
+  meshes = (bodies & (1u << static_cast<int>(BodyShape::Mesh))) ? std::clamp(meshes, 1, kMaxMeshTextures) : 0;
   const std::uint32_t key =
       std::uint32_t((((view * 3 + pass) * 4 + (refraction ? 2 : 0) + (shadow ? 1 : 0)) * 2 + normals) * 8 +
                     volume) |
-      (bodies << 10);
+      (bodies << 10) | (std::uint32_t(meshes) << 19);
   std::unique_ptr<Program>& slot = programs_[key];
   if (slot) return *slot;
 
@@ -91,7 +95,8 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
                         std::to_string((volume >> 1) & 1) + "\n#define EDDY_FLAME " +
                         std::to_string((volume >> 2) & 1) + "\n"
                   : std::string()) +
-          (bodies ? "#define EDDY_BODIES " + std::to_string(bodies) + "\n" : std::string()));
+          (bodies ? "#define EDDY_BODIES " + std::to_string(bodies) + "\n" : std::string()) +
+          (meshes ? "#define EDDY_MESHES " + std::to_string(meshes) + "\n" : std::string()));
   auto p = std::make_unique<Program>();
   p->id = buildProgram(shaders::k_fullscreen_vert, fragment, "raymarch");
   auto at = [&](const char* name) { return glGetUniformLocation(p->id, name); };
@@ -122,6 +127,9 @@ const Raymarcher::Program& Raymarcher::program(const RenderSettings& settings, i
   p->flameWeight = at("uFlameWeight"), p->flameInvReference = at("uFlameInvReference");
   p->bodyCount = at("uBodyCount"), p->bodyA = at("uBodyA"), p->bodyB = at("uBodyB"), p->bodyC = at("uBodyC");
   p->bodyR = at("uBodyR");
+  for (int m = 0; m < kMaxMeshTextures; ++m) p->meshSdf[m] = at(("uMeshSdf" + std::to_string(m)).c_str());
+  p->meshLo = at("uMeshLo"), p->meshHi = at("uMeshHi"), p->meshTexScale = at("uMeshTexScale");
+  p->meshTexOffset = at("uMeshTexOffset");
   slot = std::move(p);
   return *slot;
 }
@@ -137,10 +145,14 @@ Raymarcher::Raymarcher() {
   for (VolumeField* f : {&temperature_, &flame_}) glGenTextures(1, &f->texture);
   glGenTextures(1, &smokeTexture_);
   glGenTextures(1, &blackbodyTexture_);
+  for (MeshTexture& m : meshTextures_) glGenTextures(1, &m.texture);
   // Linear filtering is the same trilinear basis as UniformGrid::sample; clamping keeps the box faces exact.
   // 1-texel placeholders so the samplers are always complete, even before the first surface arrives.
   const float far[4] = {1.0f, 0.0f, 0.0f, 0.0f};
-  for (const GLuint t : {texture_, gradTexture_, temperature_.texture, flame_.texture, smokeTexture_}) {
+  std::vector<GLuint> textures = {texture_, gradTexture_, temperature_.texture, flame_.texture,
+                                  smokeTexture_};
+  for (const MeshTexture& m : meshTextures_) textures.push_back(m.texture);
+  for (const GLuint t : textures) {
     glBindTexture(GL_TEXTURE_3D, t);
     glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -163,6 +175,11 @@ Raymarcher::Raymarcher() {
   }
   glBindTexture(GL_TEXTURE_3D, smokeTexture_);
   glTexImage3D(GL_TEXTURE_3D, 0, GL_RG32F, 1, 1, 1, 0, GL_RG, GL_FLOAT, empty);
+  for (MeshTexture& m : meshTextures_) {
+    glBindTexture(GL_TEXTURE_3D, m.texture);
+    glTexImage3D(GL_TEXTURE_3D, 0, GL_R32F, 1, 1, 1, 0, GL_RED, GL_FLOAT, far);
+    m.allocated = GridShape{1, 1, 1};
+  }
   // The blackbody colour over u linear in 1/T (render/blackbody.h), tabulated once.
   std::vector<glm::vec3> table(kBlackbodyTexels);
   for (int i = 0; i < kBlackbodyTexels; ++i)
@@ -187,6 +204,8 @@ Raymarcher::~Raymarcher() {
     if (f->texture) glDeleteTextures(1, &f->texture);
   if (smokeTexture_) glDeleteTextures(1, &smokeTexture_);
   if (blackbodyTexture_) glDeleteTextures(1, &blackbodyTexture_);
+  for (MeshTexture& m : meshTextures_)
+    if (m.texture) glDeleteTextures(1, &m.texture);
   if (vertexArray_) glDeleteVertexArrays(1, &vertexArray_);
   programs_.clear();
 }
@@ -308,27 +327,78 @@ bool finite(glm::vec3 v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+bool usableGrid(const UniformGrid<float>* grid) {
+  return grid && !grid->empty() && grid->size() == grid->shape().count() && grid->spacing() > 0.0f;
+}
+
 }  // namespace
+
+int Raymarcher::meshSlot(const UniformGrid<float>& grid, std::uint64_t id) {
+  const auto holds = [&](const MeshTexture& m) {
+    return m.grid == &grid && m.id == id && m.geometry == grid.geometry();
+  };
+  int slot = -1;
+  for (int s = 0; s < kMaxMeshTextures && slot < 0; ++s)
+    if (holds(meshTextures_[std::size_t(s)])) slot = s;
+  if (slot < 0) {
+    // The least recently used slot that this frame does not use yet (empty ones first).
+    for (int s = 0; s < kMaxMeshTextures; ++s) {
+      const MeshTexture& m = meshTextures_[std::size_t(s)];
+      if (m.lastUse == uploadFrame_ && m.grid) continue;
+      if (slot < 0 || m.lastUse < meshTextures_[std::size_t(slot)].lastUse) slot = s;
+    }
+    if (slot < 0) return -1;
+    MeshTexture& m = meshTextures_[std::size_t(slot)];
+    uploadR32F3D(m.texture, grid.shape(), grid.data(), m.allocated);
+    glBindTexture(GL_TEXTURE_3D, texture_);
+    m.grid = &grid, m.id = id, m.geometry = grid.geometry();
+    ++meshUploads_;
+    const GridGeometry& g = m.geometry;
+    const glm::vec3 n(float(g.shape.nx), float(g.shape.ny), float(g.shape.nz));
+    // tex = (lattice + 0.5) / n with lattice = (p - origin) / h: texel centres on lattice points.
+    meshLo_[std::size_t(slot)] = glm::vec4(g.origin, g.spacing);
+    meshHi_[std::size_t(slot)] = glm::vec4(g.extentMax(), 0.0f);
+    meshTexScale_[std::size_t(slot)] = glm::vec4(1.0f / (g.spacing * n), 0.0f);
+    meshTexOffset_[std::size_t(slot)] = glm::vec4((0.5f - g.origin / g.spacing) / n, 0.0f);
+  }
+  meshTextures_[std::size_t(slot)].lastUse = uploadFrame_;
+  meshSlots_ = std::max(meshSlots_, slot + 1);
+  return slot;
+}
 
 void Raymarcher::uploadBodies(const FrameView& frame) {
   bodyCount_ = 0;
   bodyShapes_ = 0;
-  std::size_t drawable = 0;
+  meshSlots_ = 0;
+  ++uploadFrame_;
+  std::size_t drawable = 0, unslotted = 0;
   for (const BodyView& b : frame.bodies) {
     const int shape = static_cast<int>(b.shape);
-    if (shape <= static_cast<int>(BodyShape::Plane) || shape > static_cast<int>(BodyShape::Tank)) continue;
+    if (shape <= static_cast<int>(BodyShape::Plane) || shape > static_cast<int>(BodyShape::Mesh)) continue;
     const glm::quat q = b.orientation;
     if (!finite(b.position) || !finite(b.size) || !std::isfinite(b.thickness) ||
         !(std::isfinite(q.w) && finite(glm::vec3(q.x, q.y, q.z))) || !(glm::dot(q, q) > 1e-20f))
       continue;
+    const bool mesh = b.shape == BodyShape::Mesh;
+    if (mesh && !(usableGrid(b.sdf) && b.sdf->nx() > 1 && b.sdf->ny() > 1 && b.sdf->nz() > 1)) continue;
     ++drawable;
     if (bodyCount_ == kMaxBodies) continue;
+    // A mesh body's distance comes from its lattice's texture slot (in B.w, where the others keep thickness).
+    float thickness = b.thickness;
+    if (mesh) {
+      const int slot = meshSlot(*b.sdf, b.sdfId);
+      if (slot < 0) {
+        ++unslotted;
+        continue;
+      }
+      thickness = float(slot);
+    }
     const std::size_t i = std::size_t(bodyCount_++);
     bodyShapes_ |= 1u << shape;
     // A margin on the bounding sphere: the march must reach the surface's epsilon shell inside it.
     const float radius = bodyBoundingRadius(b) * 1.001f + 1e-4f;
     bodyA_[i] = glm::vec4(b.position, float(shape));
-    bodyB_[i] = glm::vec4(b.size, b.thickness);
+    bodyB_[i] = glm::vec4(b.size, thickness);
     bodyC_[i] = glm::vec4(glm::clamp(b.color, glm::vec3(0.0f), glm::vec3(1.0f)), radius);
     bodyR_[i] = glm::mat3_cast(glm::conjugate(glm::normalize(q)));  // world to body
   }
@@ -337,13 +407,16 @@ void Raymarcher::uploadBodies(const FrameView& frame) {
     std::fprintf(stderr, "eddy render: the frame has %zu bodies; only the first %d are drawn\n", drawable,
                  kMaxBodies);
   }
+  if (unslotted > 0 && !warnedMeshes_) {
+    warnedMeshes_ = true;
+    std::fprintf(stderr,
+                 "eddy render: the frame's mesh bodies use more than %d distinct meshes; %zu mesh bodies are "
+                 "not drawn\n",
+                 kMaxMeshTextures, unslotted);
+  }
 }
 
 namespace {
-
-bool usableGrid(const UniformGrid<float>* grid) {
-  return grid && !grid->empty() && grid->size() == grid->shape().count() && grid->spacing() > 0.0f;
-}
 
 // Maxima of `grid` over blocks of `block`^3 cells: block (bx, by, bz) covers lattice points block * b ...
 // block * (b + 1) on each axis (faces shared with the neighbours), so no trilinear value in its cells exceeds
@@ -649,6 +722,11 @@ void Raymarcher::drawScene(const Camera& camera, const RenderSettings& settings,
     glActiveTexture(GLenum(GL_TEXTURE0 + kBlackbodyUnit));
     glBindTexture(GL_TEXTURE_1D, blackbodyTexture_);
   }
+  if (settings.bodies && meshSlots_ > 0)
+    for (int m = 0; m < meshSlots_; ++m) {
+      glActiveTexture(GLenum(GL_TEXTURE0 + kMeshUnit + m));
+      glBindTexture(GL_TEXTURE_3D, meshTextures_[std::size_t(m)].texture);
+    }
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_3D, gradTexture_);
   glActiveTexture(GL_TEXTURE0);
@@ -661,14 +739,14 @@ void Raymarcher::drawScene(const Camera& camera, const RenderSettings& settings,
   // llvmpipe pays for every instruction of a shader on every pixel, taken branch or not, but the scissor test
   // culls whole pixels before shading. So the full liquid shader runs only inside the screen rectangle of the
   // traced box, and everywhere else a background-only variant (liquid pixels discarded) draws first.
-  drawPass(program(settings, kBackgroundPass, volume, bodies), camera, settings, width, height, plan,
-           bodies != 0);
+  drawPass(program(settings, kBackgroundPass, volume, bodies, meshSlots_), camera, settings, width, height,
+           plan, bodies != 0);
   if (!hasSurface_) return;
   int x0 = 0, y0 = 0, x1 = width, y1 = height;
   if (!screenRectangle(camera, width, height, x0, y0, x1, y1)) return;  // box off screen
   glEnable(GL_SCISSOR_TEST);
   glScissor(x0, y0, x1 - x0, y1 - y0);
-  drawPass(program(settings, kLiquidPass, volume, bodies), camera, settings, width, height, plan,
+  drawPass(program(settings, kLiquidPass, volume, bodies, meshSlots_), camera, settings, width, height, plan,
            bodies != 0);
   glDisable(GL_SCISSOR_TEST);
 }
@@ -767,6 +845,13 @@ void Raymarcher::drawPass(const Program& u, const Camera& camera, const RenderSe
     glUniform4fv(u.bodyB, bodyCount_, glm::value_ptr(bodyB_[0]));
     glUniform4fv(u.bodyC, bodyCount_, glm::value_ptr(bodyC_[0]));
     glUniformMatrix3fv(u.bodyR, bodyCount_, GL_FALSE, glm::value_ptr(bodyR_[0]));
+    if (meshSlots_ > 0) {
+      for (int m = 0; m < kMaxMeshTextures; ++m) glUniform1i(u.meshSdf[m], kMeshUnit + m);
+      glUniform4fv(u.meshLo, meshSlots_, glm::value_ptr(meshLo_[0]));
+      glUniform4fv(u.meshHi, meshSlots_, glm::value_ptr(meshHi_[0]));
+      glUniform4fv(u.meshTexScale, meshSlots_, glm::value_ptr(meshTexScale_[0]));
+      glUniform4fv(u.meshTexOffset, meshSlots_, glm::value_ptr(meshTexOffset_[0]));
+    }
   }
 
   glDrawArrays(GL_TRIANGLES, 0, 3);

@@ -47,12 +47,19 @@ class Raymarcher {
   // again only when the smoke, the sun's direction or the extinction changed). Null fields are not drawn, and
   // with none the volume code is not even in the shader. Cost: one scan and at most one copy per field.
   void uploadVolumes(const FrameView& frame);
-  // Takes frame.bodies (all but planes, which the ground stands for; entries with a non-finite field are
-  // skipped) for the draws: the first kMaxBodies are drawn, and the first frame with more says so once on
-  // stderr. CPU only (they ride as uniforms); with none the shader holds no body code.
+  // Takes frame.bodies (all but planes, which the ground stands for; entries with a non-finite field, and
+  // mesh bodies without a usable `sdf` lattice, are skipped) for the draws: the first kMaxBodies are drawn,
+  // and the first frame with more says so once on stderr. They ride as uniforms; with none the shader holds
+  // no body code. A mesh body's lattice goes into a GL_R32F 3D texture (linear filtering), one per distinct
+  // lattice, kept across frames by the lattice's address, sdfId and geometry and uploaded again only when
+  // one of them changes; at most kMaxMeshTextures distinct lattices per frame (mesh bodies of a further one
+  // are not drawn, said once on stderr).
   void uploadBodies(const FrameView& frame);
-  static constexpr int kMaxBodies = 16;  // must match kMaxBodies in assets/shaders/raymarch.frag
+  static constexpr int kMaxBodies = 16;       // must match kMaxBodies in assets/shaders/raymarch.frag
+  static constexpr int kMaxMeshTextures = 4;  // must match kMaxMeshes there
   int bodyCount() const { return bodyCount_; }
+  // How many mesh lattices were copied into textures since construction (the cache's misses).
+  std::size_t meshUploads() const { return meshUploads_; }
   // uploadSdf, uploadVolumes, uploadBodies and what the enabled overlays of `settings` need (points, slice
   // field, arrows, bounds). Call again when the overlay toggles change, or the new overlays have no data yet.
   void upload(const FrameView& frame, const RenderSettings& settings);
@@ -76,9 +83,10 @@ class Raymarcher {
   // Shader passes (EDDY_PASS): everything in one, or the shaded view split into background and liquid pixels.
   static constexpr int kAllPass = 0, kBackgroundPass = 1, kLiquidPass = 2;
   // The variant for a view, a pass and the switches that remove shader work (compiled in, see raymarch.frag);
-  // `volume`: bit 0 smoke, bit 1 fire, bit 2 flame-weighted fire; `bodies`: bit k for BodyShape k present
-  // (both shaded view only).
-  const Program& program(const RenderSettings& settings, int pass, int volume = 0, unsigned bodies = 0);
+  // `volume`: bit 0 smoke, bit 1 fire, bit 2 flame-weighted fire; `bodies`: bit k for BodyShape k present;
+  // `meshes`: the mesh texture slots in use, 0 ... kMaxMeshTextures (all shaded view only).
+  const Program& program(const RenderSettings& settings, int pass, int volume = 0, unsigned bodies = 0,
+                         int meshes = 0);
   // Pixel rectangle [x0, x1) x [y0, y1) (GL's bottom-up rows) that holds the traced box's image; false when
   // it is off screen. The whole frame when the box reaches behind the eye.
   bool screenRectangle(const Camera& camera, int width, int height, int& x0, int& y0, int& x1, int& y1) const;
@@ -146,6 +154,27 @@ class Raymarcher {
   std::array<glm::vec4, kMaxBodies> bodyA_{}, bodyB_{}, bodyC_{};
   std::array<glm::mat3, kMaxBodies> bodyR_{};
   bool warnedBodies_ = false;  // the "more than kMaxBodies" note was printed
+
+  // Mesh lattices, one texture each: the lattice it holds (address, sdfId, geometry) and when it was last
+  // used (frame count). Per slot for the shader: lo = (lattice box min, spacing), hi = (box max, 0) in the
+  // body frame, and tex = p * texScale + texOffset.
+  struct MeshTexture {
+    unsigned texture = 0;
+    const UniformGrid<float>* grid = nullptr;
+    std::uint64_t id = 0;
+    GridGeometry geometry;
+    GridShape allocated;
+    std::uint64_t lastUse = 0;
+  };
+  // The slot holding `grid` (uploaded now unless it already does), or -1 when every slot holds another
+  // lattice this frame uses.
+  int meshSlot(const UniformGrid<float>& grid, std::uint64_t id);
+  std::array<MeshTexture, kMaxMeshTextures> meshTextures_{};
+  std::array<glm::vec4, kMaxMeshTextures> meshLo_{}, meshHi_{}, meshTexScale_{}, meshTexOffset_{};
+  int meshSlots_ = 0;  // slots [0, meshSlots_) may be in use by this frame's bodies
+  std::uint64_t uploadFrame_ = 0;
+  std::size_t meshUploads_ = 0;
+  bool warnedMeshes_ = false;  // the "more than kMaxMeshTextures lattices" note was printed
 };
 
 }  // namespace eddy

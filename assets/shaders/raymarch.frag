@@ -11,7 +11,8 @@
 // all three 0 the volume code is not compiled at all: the surface-only picture is exactly what it was before
 // volumes existed. And each expensive piece has one call site. EDDY_BODIES is the set of body shapes the frame
 // holds (bit k set: BodyShape k, engine/frame_view.h; shaded view only): each shape's distance is compiled only
-// when present, and with 0 no body code exists at all.
+// when present, and with 0 no body code exists at all. EDDY_MESHES (1 ... kMaxMeshes, with mesh bodies) is how
+// many mesh lattice textures the frame binds.
 #ifndef EDDY_VIEW
 #define EDDY_VIEW 0
 #endif
@@ -35,6 +36,9 @@
 #endif
 #ifndef EDDY_BODIES
 #define EDDY_BODIES 0
+#endif
+#ifndef EDDY_MESHES
+#define EDDY_MESHES 0
 #endif
 #ifndef EDDY_PASS
 #define EDDY_PASS 0  // 0: every pixel; 1: background only (liquid pixels discarded); 2: liquid only
@@ -140,6 +144,27 @@ uniform vec4 uBodyA[kMaxBodies];
 uniform vec4 uBodyB[kMaxBodies];
 uniform vec4 uBodyC[kMaxBodies];
 uniform mat3 uBodyR[kMaxBodies];
+#if (EDDY_BODIES & 256) != 0
+// Mesh bodies: each lattice's signed distance in its body's frame, a GL_R32F 3D texture per distinct lattice
+// (render/raymarcher.cpp keeps at most kMaxMeshes); a mesh body's B.w names its slot. Per slot: Lo = (the
+// lattice box's min corner, spacing), Hi = (its max corner, 0), tex = p * TexScale + TexOffset (texel centres
+// on lattice points).
+#define kMaxMeshes 4
+uniform sampler3D uMeshSdf0;
+#if EDDY_MESHES > 1
+uniform sampler3D uMeshSdf1;
+#endif
+#if EDDY_MESHES > 2
+uniform sampler3D uMeshSdf2;
+#endif
+#if EDDY_MESHES > 3
+uniform sampler3D uMeshSdf3;
+#endif
+uniform vec4 uMeshLo[kMaxMeshes];
+uniform vec4 uMeshHi[kMaxMeshes];
+uniform vec4 uMeshTexScale[kMaxMeshes];
+uniform vec4 uMeshTexOffset[kMaxMeshes];
+#endif
 #endif
 
 const float kPi = 3.14159265;
@@ -246,6 +271,33 @@ float sdBowl(vec3 p, vec4 b) {  // hemispherical shell opening to +y
 }
 float sdTank(vec3 p, vec4 b) { return max(sdBox(p, b.xyz + b.w), -sdBox(p, b.xyz)); }  // closed
 
+#if (EDDY_BODIES & 256) != 0
+// A mesh: its lattice sampled trilinearly inside the lattice's box (samplers index only by constants in GLSL
+// 3.30, hence the chain). Outside the box, with q the nearest point of the box and d its value (positive: the
+// lattice reaches a few cells beyond the mesh), sqrt(|p - q|^2 + d^2): no point of the mesh is nearer, since
+// p - q points away from the box along each axis it is clamped on, so a step never passes the surface. (The
+// simulation's |p - q| + d is continuous in its gradient but may over-estimate; they agree on the box.)
+float meshSample(int slot, vec3 q) {
+  vec3 tc = q * uMeshTexScale[slot].xyz + uMeshTexOffset[slot].xyz;
+#if EDDY_MESHES > 1
+  if (slot == 1) return texture(uMeshSdf1, tc).r;
+#endif
+#if EDDY_MESHES > 2
+  if (slot == 2) return texture(uMeshSdf2, tc).r;
+#endif
+#if EDDY_MESHES > 3
+  if (slot == 3) return texture(uMeshSdf3, tc).r;
+#endif
+  return texture(uMeshSdf0, tc).r;
+}
+float sdMesh(vec3 p, vec4 b) {
+  int slot = int(b.w);
+  vec3 q = clamp(p, uMeshLo[slot].xyz, uMeshHi[slot].xyz), e = p - q;
+  float d = meshSample(slot, q), l2 = dot(e, e);
+  return l2 > 0.0 ? sqrt(l2 + d * d) : d;
+}
+#endif
+
 vec3 bodyLocal(int i, vec3 x) { return uBodyR[i] * (x - uBodyA[i].xyz); }
 
 // Body i's distance (only the shapes present are compiled).
@@ -274,6 +326,9 @@ float bodyDistance(int i, vec3 x) {
 #endif
 #if (EDDY_BODIES & 128) != 0
   if (shape == 7) d = sdTank(p, b);
+#endif
+#if (EDDY_BODIES & 256) != 0
+  if (shape == 8) d = sdMesh(p, b);
 #endif
   return d;
 }
@@ -349,6 +404,11 @@ vec3 bodyNormal(int i, vec3 p) {
   // Tetrahedral central differences of the one body that was hit (4 evaluations).
   const vec2 k = vec2(1.0, -1.0);
   float h = 1e-4 * max(1.0, length(p - uEye));
+#if (EDDY_BODIES & 256) != 0
+  // A lattice's trilinear distance has a gradient constant within a cell along each axis: half a cell's step
+  // averages it over neighbouring cells, so the shading does not show the lattice.
+  if (int(uBodyA[i].w) == 8) h = max(h, 0.5 * uMeshLo[int(uBodyB[i].w)].w);
+#endif
   vec3 g = k.xyy * bodyDistance(i, p + k.xyy * h) + k.yyx * bodyDistance(i, p + k.yyx * h) +
            k.yxy * bodyDistance(i, p + k.yxy * h) + k.xxx * bodyDistance(i, p + k.xxx * h);
   return safeNormalize(g, uSunDir);

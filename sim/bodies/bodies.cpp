@@ -1,10 +1,15 @@
 #include "sim/bodies/bodies.h"
 
+#include <map>
+#include <memory>
+#include <utility>
+
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
 #include "engine/scene.h"
+#include "sim/bodies/mesh.h"
 
 namespace eddy {
 
@@ -18,6 +23,10 @@ BodyView Body::view() const {
   v.velocity = velocity;
   v.angularVelocity = angularVelocity;
   v.color = color;
+  if (geometry.shape == BodyShape::Mesh && geometry.mesh) {
+    v.sdf = &geometry.mesh->grid();
+    v.sdfId = geometry.mesh->id();
+  }
   return v;
 }
 
@@ -25,7 +34,10 @@ namespace {
 
 constexpr double kSizeMax = 1e3;  // m
 
-Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix) {
+// Meshes already read for this scene, by resolved path and scale: bodies of the same mesh share one.
+using MeshCache = std::map<std::pair<std::string, float>, std::shared_ptr<const MeshSdf>>;
+
+Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix, MeshCache& meshes) {
   Body b;
   b.geometry.shape = shape;
   b.name = r.text("name", {}, std::string(shapeName(shape)));
@@ -71,11 +83,21 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix) {
       b.geometry.thickness = positive("thickness");
       break;
     }
+    case BodyShape::Mesh: {
+      const std::string field = r.field("file");
+      const std::string name = r.text("file", {});
+      const std::string path = resolveMeshPath(name, r.file(), field);
+      std::shared_ptr<const MeshSdf>& mesh = meshes[{path, scale}];
+      if (!mesh) mesh = loadMeshSdf(path, scale, r.file(), field);
+      b.geometry.mesh = mesh;
+      break;
+    }
     case BodyShape::Plane:
       break;
   }
   b.geometry.size *= scale;
   b.geometry.thickness *= scale;
+  if (shape == BodyShape::Mesh) b.geometry.size = b.geometry.bounds();  // the mesh is scaled already
   b.color = r.vec3("color", 0.0, 1.0, b.color);
   const std::string motion = r.text("motion", {"static", "kinematic", "dynamic"}, std::string("static"));
   if (motion == "kinematic") {
@@ -100,6 +122,7 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix) {
 SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file) {
   if (!bodies.is_array()) throw InputError(describe(file, "bodies", "expected an array of body objects"));
   SceneBodies out;
+  MeshCache meshes;
   for (std::size_t n = 0; n < bodies.size(); ++n) {
     const std::string prefix = "bodies[" + std::to_string(n) + "]";
     FieldReader r(bodies[n], file, prefix);
@@ -115,7 +138,7 @@ SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file) {
       BodyShape shape = BodyShape::Sphere;
       for (std::size_t s = 0; s < shapeNames().size(); ++s)
         if (shapeNames()[s] == type) shape = BodyShape(s);
-      out.bodies.push_back(readBody(r, shape, prefix));
+      out.bodies.push_back(readBody(r, shape, prefix, meshes));
     }
     r.finish();
   }

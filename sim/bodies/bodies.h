@@ -1,6 +1,6 @@
 // The scene's solid bodies: a shape (sim/bodies/shapes.h) placed by position, orientation and scale, and
 // how it moves. From the scene's "bodies" array (the plane is the one body kept apart, sim/bodies/walls.h):
-//   {"type": "sphere" | "box" | "capsule" | "cylinder" | "open_box" | "bowl" | "tank",
+//   {"type": "sphere" | "box" | "capsule" | "cylinder" | "open_box" | "bowl" | "tank" | "mesh",
 //    "name": "..", "position": [..] (m), "rotation": [..] (degrees about x, then y, then z),
 //    "scale": 1, the shape's dimensions (below), "color": [..] (linear RGB),
 //    "motion": "static" | "kinematic" | "dynamic",
@@ -8,7 +8,9 @@
 //    dynamic: "density" (kg/m^3), "velocity": [..] (its initial value), "restitution" (0..1, contact)}
 // Dimensions: sphere "radius"; box "half_extents"; capsule and cylinder "radius" and "half_length" (along
 // the body's y); open_box and tank "half_extents" of the cavity and "thickness" of the walls; bowl "radius"
-// (inner) and "thickness".
+// (inner) and "thickness"; mesh "file": a closed triangle mesh in Wavefront OBJ (sim/bodies/mesh.h), its
+// name relative to the scene file's directory first, then to the current directory; "scale" multiplies its
+// vertices (the body's origin is the OBJ's origin).
 #pragma once
 
 #include <optional>
@@ -57,7 +59,8 @@ struct SceneBodies {
 };
 
 // Reads the scene's "bodies"; throws InputError naming the file and "bodies[i].field" for an unknown type or
-// motion, a zero or negative size, a thickness the shape cannot have, or a second plane.
+// motion, a zero or negative size, a thickness the shape cannot have, a second plane, or a mesh file that is
+// missing, unreadable, malformed or not closed ("bodies[i].file").
 SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file);
 
 }  // namespace eddy

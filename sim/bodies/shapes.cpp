@@ -7,6 +7,8 @@
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 
+#include "sim/bodies/mesh.h"
+
 namespace eddy {
 namespace {
 
@@ -52,6 +54,8 @@ float ShapeGeometry::distance(const glm::vec3& p) const {
       const float d = q.y > 0.0f ? glm::length(q - glm::vec2(m, 0.0f)) : std::abs(glm::length(q) - m);
       return d - 0.5f * t;
     }
+    case BodyShape::Mesh:
+      return mesh ? mesh->distance(p) : INFINITY;
   }
   return 0.0f;
 }
@@ -83,6 +87,8 @@ glm::vec3 ShapeGeometry::bounds() const {
       return e + t;
     case BodyShape::Bowl:
       return glm::vec3(e.x + t, e.x + t, e.x + t);
+    case BodyShape::Mesh:
+      return mesh ? mesh->bounds() : glm::vec3(0.0f);
   }
   return e;
 }
@@ -109,13 +115,15 @@ double ShapeGeometry::volume() const {
       const double m = a + 0.5 * t;
       return 2.0 / 3.0 * kPi * ((a + t) * (a + t) * (a + t) - a * a * a) + kPi * kPi * m * t * t / 4.0;
     }
+    case BodyShape::Mesh:
+      return mesh ? mesh->volume() : 0.0;
   }
   return 0.0;
 }
 
 const std::vector<std::string>& shapeNames() {
-  static const std::vector<std::string> names = {"plane",    "sphere",   "box",  "capsule",
-                                                 "cylinder", "open_box", "bowl", "tank"};
+  static const std::vector<std::string> names = {"plane",    "sphere", "box",  "capsule", "cylinder",
+                                                 "open_box", "bowl",   "tank", "mesh"};
   return names;
 }
 

@@ -1,10 +1,12 @@
 // The solid shapes a body can have, as signed distance functions in the body's own frame (positive in the
 // fluid, negative in the solid, |grad| = 1 near the surface), and a quasi-uniform sampling of their surface.
-// The containers (open box, bowl, tank) are shells whose fluid side includes their inside. The renderer
-// evaluates the same functions in its shader (assets/shaders/raymarch.frag); engine/frame_view.h documents
-// what `size` and `thickness` mean for each shape.
+// The containers (open box, bowl, tank) are shells whose fluid side includes their inside. A mesh is a closed
+// triangle mesh whose distance is sampled from a lattice (sim/bodies/mesh.h). The renderer evaluates the same
+// functions in its shader (assets/shaders/raymarch.frag; a mesh's lattice as a 3D texture);
+// engine/frame_view.h documents what `size` and `thickness` mean for each shape.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,23 +16,28 @@
 
 namespace eddy {
 
+class MeshSdf;
+
 struct ShapeGeometry {
   BodyShape shape = BodyShape::Sphere;
   glm::vec3 size{0.1f};    // m; see BodyView
   float thickness = 0.0f;  // m; the containers' walls
+  // Mesh: the mesh and its distance lattice, already scaled (shared: copies of a body stay cheap); `size`
+  // then holds its bounds().
+  std::shared_ptr<const MeshSdf> mesh{};
   // Signed distance from the surface at body-frame point p (m), positive outside the solid.
   float distance(const glm::vec3& p) const;
   // The outward unit normal (the normalized gradient of `distance`, by central differences of step h).
   glm::vec3 normal(const glm::vec3& p, float h) const;
   // Half extents of a box holding the solid, centred on the body's origin (m).
   glm::vec3 bounds() const;
-  // Volume of the solid (m^3), exact for every shape.
+  // Volume of the solid (m^3), exact for every shape (a mesh's for its triangles).
   double volume() const;
 };
 
 const char* shapeName(BodyShape s);
 // The shape names as scenes write them, BodyShape order: plane, sphere, box, capsule, cylinder, open_box,
-// bowl, tank.
+// bowl, tank, mesh.
 const std::vector<std::string>& shapeNames();
 
 struct SurfaceSample {

@@ -4,7 +4,8 @@
 // front of the liquid hiding it, one behind it and one inside it seen through the refraction (the last at
 // Snell's magnified radius); the umbra of a body on the ground and on another body at the ambient-only
 // radiance; smoke in front of a body attenuated as Beer-Lambert says up to the body; the 16-body limit; the
-// overlay's body arrows; and frames without drawable bodies rendering exactly as before bodies existed.
+// overlay's body arrows; frames without drawable bodies rendering exactly as before bodies existed; and mesh
+// bodies (a distance lattice as a 3D texture) covering their analytic disc, with the four-lattice limit.
 // Pixels are turned back into linear radiance by inverting the shader's tone map (ACES fit, gamma 2).
 #include <algorithm>
 #include <cmath>
@@ -687,6 +688,133 @@ TEST_F(BodyTest, AllShapesTogether) {
     int x, y;
     project(camera, s.width, s.height, bodies[i].position, x, y);
     EXPECT_TRUE(mask[std::size_t(y) * std::size_t(s.width) + std::size_t(x)]) << "body " << i;
+  }
+}
+
+// A mesh body's distance lattice (what sim/bodies/mesh.h builds) for a sphere of radius r about body-frame
+// point c: spacing 1/64 of its diameter, 4 cells beyond its box.
+UniformGrid<float> sphereLattice(glm::vec3 c, float r) {
+  GridGeometry g;
+  g.spacing = 2.0f * r / 64.0f;
+  g.origin = c - glm::vec3(r + 4.0f * g.spacing);
+  g.shape = {73, 73, 73};
+  UniformGrid<float> grid(g);
+  for (int k = 0; k < 73; ++k)
+    for (int j = 0; j < 73; ++j)
+      for (int i = 0; i < 73; ++i) grid.at(i, j, k) = glm::length(grid.position(i, j, k) - c) - r;
+  return grid;
+}
+
+BodyView meshBody(const UniformGrid<float>& lattice, std::uint64_t id, glm::vec3 position,
+                  glm::quat orientation, glm::vec3 halfExtents) {
+  BodyView b = body(BodyShape::Mesh, position, halfExtents, 0.0f, orientation);
+  b.sdf = &lattice;
+  b.sdfId = id;
+  return b;
+}
+
+// A mesh body (its lattice a 3D texture, sampled in the body's rotated and shifted frame) whose lattice
+// holds a sphere covers the sphere's analytic disc, and per pixel the rays that meet the sphere. A lattice
+// is uploaded once, and again when its contents change (a new sdfId), which redraws the new shape.
+TEST_F(BodyTest, MeshSilhouetteMatchesTheAnalyticProjection) {
+  const int n = 200;
+  const RenderSettings s = coverageSettings(n, n);
+  Camera camera;
+  camera.eye = {0.0f, 0.0f, 3.0f};
+  camera.target = {0.0f, 0.0f, 0.0f};
+  camera.fovYDegrees = 40.0f;
+  const Image background = renderer_->render(FrameView{}, camera, s);
+  // The sphere sits at c in the body's frame; the body is placed so that c lands on the world's origin.
+  const glm::vec3 c(0.04f, -0.03f, 0.02f);
+  const glm::quat q = glm::angleAxis(0.8f, glm::normalize(glm::vec3(1.0f, 2.0f, 0.5f)));
+  const glm::vec3 position = -(q * c);
+  const double distance = 3.0, f = 0.5 * n / std::tan(0.5 * 40.0 * 3.14159265358979323846 / 180.0);
+  UniformGrid<float> lattice = sphereLattice(c, 0.5f);
+  const std::size_t uploads = renderer_->meshUploads();
+  for (const float r : {0.5f, 0.3f}) {
+    if (r != 0.5f) lattice = sphereLattice(c, r);  // new contents in the same grid object
+    const std::vector<BodyView> bodies = {
+        meshBody(lattice, r == 0.5f ? 101 : 102, position, q, glm::abs(c) + r)};
+    Image image = renderer_->render(withBodies(bodies), camera, s);
+    image = renderer_->render(withBodies(bodies), camera, s);  // from the cached texture
+    save(r == 0.5f ? "mesh-sphere" : "mesh-sphere-small", image);
+    const std::vector<char> truth = truthMask(camera, n, n, [&](glm::dvec3 o, glm::dvec3 d) {
+      double t;
+      return raySphere(o, d, glm::dvec3(0.0), r, t);
+    });
+    const Agreement a = agreement(truth, drawn(image, background), n, n);
+    // Rays that pass the sphere within the march's hit threshold (a tenth of the pixel's footprint) may be
+    // drawn too; none farther out.
+    const std::vector<char> mask = drawn(image, background);
+    const double pixelAngle = 2.0 * std::tan(0.5 * 40.0 * 3.14159265358979323846 / 180.0) / n;
+    long extra = 0, missing = 0, beyondThreshold = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(n) + std::size_t(x);
+        missing += truth[i] && !mask[i];
+        if (!mask[i] || truth[i]) continue;
+        ++extra;
+        const glm::dvec3 d = imageRay(camera, n, n, x, y), o(camera.eye);
+        const double t = -glm::dot(o, d), pass = glm::length(o + t * d) - r;
+        beyondThreshold += pass > 0.1 * pixelAngle * t + 1e-4;
+      }
+    const double radiusPx = f * std::tan(std::asin(r / distance));
+    const double area = 3.14159265358979323846 * radiusPx * radiusPx;
+    std::printf(
+        "[ bodies ] mesh lattice sphere r = %.1f: %ld px drawn, analytic disc %.1f px (%+.2f%%), per-pixel "
+        "truth "
+        "%ld; %ld px drawn within the hit threshold of the rim, %ld beyond it, %ld missing; %ld mismatches "
+        "off "
+        "the rim\n",
+        r, a.drawnHits, area, 100.0 * (double(a.drawnHits) / area - 1.0), a.truthHits, extra, beyondThreshold,
+        missing, a.interiorMismatches);
+    EXPECT_NEAR(double(a.drawnHits), area, 0.02 * area) << r;
+    EXPECT_EQ(a.interiorMismatches, 0) << r;
+    EXPECT_EQ(beyondThreshold, 0) << r;
+    EXPECT_LE(missing, long(0.1 * 2.0 * 3.14159265358979323846 * radiusPx)) << r;
+  }
+  EXPECT_EQ(renderer_->meshUploads(), uploads + 2);  // one per lattice contents, not per frame
+}
+
+// Mesh bodies of at most four distinct lattices are drawn in one frame (one texture each); bodies of a fifth
+// are left out, said once on stderr, while bodies sharing a lattice share its texture.
+TEST_F(BodyTest, DrawsMeshBodiesOfTheFirstFourLattices) {
+  const int w = 240, h = 60;
+  const RenderSettings s = coverageSettings(w, h);
+  Camera camera;
+  camera.eye = {0.0f, 0.0f, 6.0f};
+  camera.target = {0.0f, 0.0f, 0.0f};
+  camera.fovYDegrees = 20.0f;
+  std::vector<UniformGrid<float>> lattices;
+  for (int i = 0; i < 5; ++i) lattices.push_back(sphereLattice(glm::vec3(0.0f), 0.06f + 0.01f * float(i)));
+  std::vector<BodyView> bodies;
+  const glm::quat identity(1.0f, 0.0f, 0.0f, 0.0f);
+  for (int i = 0; i < 5; ++i)
+    bodies.push_back(meshBody(lattices[std::size_t(i)], 200 + std::uint64_t(i),
+                              {-1.6f + 0.6f * float(i), 0.0f, 0.0f}, identity, glm::vec3(0.1f)));
+  bodies.push_back(meshBody(lattices[0], 200, {1.6f, 0.25f, 0.0f}, identity, glm::vec3(0.1f)));  // shares 0
+  const Image background = renderer_->render(FrameView{}, camera, s);
+  ::testing::internal::CaptureStderr();
+  const Image image = renderer_->render(withBodies(bodies), camera, s);
+  const std::string note = ::testing::internal::GetCapturedStderr();
+  save("mesh-four", image);
+  const std::vector<char> mask = drawn(image, background);
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    int x, y;
+    project(camera, w, h, bodies[i].position, x, y);
+    EXPECT_EQ(mask[std::size_t(y) * std::size_t(w) + std::size_t(x)] != 0, i != 4) << "body " << i;
+  }
+  EXPECT_NE(note.find("more than 4 distinct meshes"), std::string::npos) << note;
+  // A mesh body beside an analytic one, and without a lattice (not drawn, no error).
+  std::vector<BodyView> mixed = {bodies[0], body(BodyShape::Box, {0.0f, 0.0f, 0.0f}, glm::vec3(0.1f))};
+  BodyView bare = bodies[1];
+  bare.sdf = nullptr;
+  mixed.push_back(bare);
+  const std::vector<char> both = drawn(renderer_->render(withBodies(mixed), camera, s), background);
+  for (std::size_t i = 0; i < mixed.size(); ++i) {
+    int x, y;
+    project(camera, w, h, mixed[i].position, x, y);
+    EXPECT_EQ(both[std::size_t(y) * std::size_t(w) + std::size_t(x)] != 0, i != 2) << "mixed " << i;
   }
 }
 
