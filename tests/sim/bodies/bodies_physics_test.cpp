@@ -183,5 +183,26 @@ TEST(BodyScenes, PouredFluidPoolsInTheBowl) {
   EXPECT_GE(deepest, 0.0f);
 }
 
+// A ring fired through the hole of a triangle-mesh torus: it passes through, and no particle ever enters the
+// mesh's solid.
+TEST(BodyScenes, RingPassesThroughTheMeshTorus) {
+  World w;
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/ring-through-torus.json"));
+  const float torusY = w.bodies().bodies()[0].position.y;
+  float deepest = 0.0f;
+  for (int n = 0; n < 260; ++n) {
+    w.step();
+    deepest = std::min(deepest, deepestInside(w, w.vortons().position));
+    deepest = std::min(deepest, deepestInside(w, w.tracers().position));
+  }
+  const float y = w.stats().diagnostics.centroid.y;
+  std::printf(
+      "ring through the torus after %.2f s: vorticity centroid at y = %.3f m (torus at %.2f m), deepest "
+      "particle inside the mesh %.2e m\n",
+      w.stats().time, y, torusY, -deepest);
+  EXPECT_GT(y, torusY + 0.15f);  // through the hole and on (it travels about 0.3 m/s)
+  EXPECT_GE(deepest, 0.0f);
+}
+
 }  // namespace
 }  // namespace eddy
