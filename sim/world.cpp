@@ -117,14 +117,11 @@ void World::loadBodies(SceneBodies scene, const Vortons& v, const std::string& f
       std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
       spacing = r[r.size() / 2];
     }
-    // At most about 3000 collocation points on any body: its fit is factored at load, O(points^3).
-    for (const Body& b : scene.bodies) {
-      const std::size_t count = sampleSurface(b.geometry, spacing).size();
-      if (count > 3000) spacing *= std::sqrt(float(count) / 3000.0f);
-    }
   }
   try {
-    bodies_.load(std::move(scene), spacing);
+    // The automatic spacing keeps each body under about 3000 collocation points.
+    bodies_.load(std::move(scene), spacing,
+                 WallsStage::bindings().read(params_).panelSpacing > 0.0f ? 0 : 3000);
   } catch (const InputError& e) {
     throw InputError(describe(file, "bodies", e.what()), {"walls.panel_spacing"});
   }

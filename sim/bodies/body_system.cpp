@@ -62,6 +62,7 @@ void choleskySolve(std::vector<double>& a, std::size_t n, std::vector<double>& b
 void BodyBoundary::build(const ShapeGeometry& shape, float spacing, const std::string& name,
                          const Plane* mirror) {
   imaged = mirror != nullptr;
+  this->spacing = spacing;
   collocation = sampleSurface(shape, spacing);
   if (collocation.size() < 12) {
     throw InputError("body '" + name + "': the surface yields " + std::to_string(collocation.size()) +
@@ -220,13 +221,28 @@ void BodyBoundary::fit(std::span<const double> b, std::span<double> q) const {
   }
 }
 
-void BodySystem::load(SceneBodies scene, float spacing) {
+void BodySystem::load(SceneBodies scene, float spacing, std::size_t maxPoints) {
   plane_ = scene.plane;
   bodies_ = std::move(scene.bodies);
-  spacing_ = spacing;
   boundaries_.assign(bodies_.size(), {});
-  for (std::size_t b = 0; b < bodies_.size(); ++b)
-    boundaries_[b].build(bodies_[b].geometry, spacing, bodies_[b].name);
+  spacing_ = spacing;
+  for (std::size_t b = 0; b < bodies_.size(); ++b) {
+    const Body& body = bodies_[b];
+    // Each body at most about maxPoints collocation points (its fit is factored at load, O(points^3)): a
+    // large container is sampled coarser, the small bodies beside it keep the spacing.
+    float s = spacing;
+    if (maxPoints > 0) {
+      const std::size_t count = sampleSurface(body.geometry, s).size();
+      if (count > maxPoints) s *= std::sqrt(float(count) / float(maxPoints));
+    }
+    // A static body beside the plane has its sources' images in its fit: no sweep couples it to the plane.
+    std::optional<Plane> local;
+    if (plane_ && body.motion == BodyMotion::Static)
+      local =
+          Plane{body.toLocal(plane_->point), glm::conjugate(body.orientation) * plane_->normal, plane_->name};
+    boundaries_[b].build(body.geometry, s, body.name, local ? &*local : nullptr);
+    spacing_ = std::min(spacing_, s);
+  }
   refresh();
 }
 
@@ -247,14 +263,14 @@ void BodySystem::Points::push(const glm::vec3& p, float c2) {
 }
 
 void BodySystem::place(std::size_t i, const glm::vec3& position, const glm::quat& orientation,
-                        const glm::vec3& velocity) {
+                       const glm::vec3& velocity) {
   Body& b = bodies_[i];
   b.position = position;
   b.orientation = orientation;
   b.velocity = velocity;
   // A fit that holds the plane's images holds them for where the body was: refit it without them (once),
   // so that the sweeps couple it to the plane wherever it goes.
-  if (boundaries_[i].imaged) boundaries_[i].build(b.geometry, spacing_, b.name, nullptr);
+  if (boundaries_[i].imaged) boundaries_[i].build(b.geometry, boundaries_[i].spacing, b.name, nullptr);
   refresh();
 }
 

@@ -56,7 +56,8 @@ struct BodyBoundary {
   // that spacing.
   void build(const ShapeGeometry& shape, float spacing, const std::string& name,
              const Plane* mirror = nullptr);
-  bool imaged = false;  // the fit includes the sources' images in the plane
+  bool imaged = false;   // the fit includes the sources' images in the plane
+  float spacing = 0.0f;  // of the collocation points (m)
   std::size_t collocationCount() const { return collocation.size(); }
   void buildFarField();
   // q (sources) for normal-velocity deficits b (collocation).
@@ -70,12 +71,14 @@ struct BodyMotionSettings {
 
 class BodySystem {
  public:
-  // Takes the scene's bodies; builds each body's fit at panel spacing `spacing` (m).
-  void load(SceneBodies scene, float spacing);
+  // Takes the scene's bodies; builds each body's fit at panel spacing `spacing` (m), coarsened for a body
+  // that would need more than maxPoints collocation points (0: no limit).
+  void load(SceneBodies scene, float spacing, std::size_t maxPoints = 0);
   bool empty() const { return bodies_.empty(); }
   // Places body i (the demo's drag): its position, orientation and velocity, from now on. A dynamic body
   // goes on from there under its forces.
-  void place(std::size_t i, const glm::vec3& position, const glm::quat& orientation, const glm::vec3& velocity);
+  void place(std::size_t i, const glm::vec3& position, const glm::quat& orientation,
+             const glm::vec3& velocity);
   // Puts the bodies back in the given states (positions, velocities; the shapes are the loaded ones).
   void setStates(const std::vector<Body>& states) {
     bodies_ = states;
@@ -85,7 +88,7 @@ class BodySystem {
   std::vector<Body>& bodies() { return bodies_; }
   const std::optional<Plane>& plane() const { return plane_; }
   const BodyBoundary& boundary(std::size_t i) const { return boundaries_[i]; }
-  float spacing() const { return spacing_; }
+  float spacing() const { return spacing_; }  // the finest body's panel spacing (m)
 
   // World positions of every body's collocation points, body by body (valid until the bodies move).
   std::span<const glm::vec3> collocationPoints() const { return collocation_; }

@@ -13,7 +13,7 @@ const ParameterBindings<WallSettings>& WallsStage::bindings() {
                 "Closest a vorton may come to a wall or body, in its core radii (tracers: onto the surface).")
           .real("walls.panel_spacing", &S::panelSpacing, 0.0, 10.0, "m",
                 "Spacing of the no-through collocation points on the bodies' surfaces; 0 takes the vortons' "
-                "median core radius (coarsened where a body would need more than 3000 points). Read when the "
+                "median core radius (coarsened for a body that would need more than 3000 points). Read when the "
                 "scene loads.");
   return b;
 }

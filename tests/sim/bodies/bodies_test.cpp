@@ -134,6 +134,58 @@ TEST(BodyFlow, SphereInAUniformStreamIsPotentialFlow) {
   }
 }
 
+// A sphere just above the plane in a stream along it: a static sphere's fit holds its images, a kinematic
+// one (at rest) is coupled to them by sweeps; both leave no flow through the sphere or the plane, and agree.
+TEST(BodyFlow, SphereBesideThePlaneHasNoFlowThroughEither) {
+  const glm::vec3 stream(1.0f, 0.0f, 0.0f);
+  std::vector<std::vector<glm::vec3>> fields;
+  std::vector<glm::vec3> probes;
+  for (int i = 0; i < 2000; ++i) {  // on the sphere (radius 0.2 at height 0.25) and on the plane below it
+    const float z = 1.0f - 2.0f * (float(i) + 0.5f) / 1000.0f, s = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    const float phi = float(i) * 2.39996323f;
+    probes.push_back(i < 1000
+                         ? glm::vec3(0, 0.25f, 0) + 0.2f * glm::vec3(s * std::cos(phi), z, s * std::sin(phi))
+                         : glm::vec3(0.6f * std::cos(phi) * std::sqrt(float(i - 1000) / 1000.0f), 0.0f,
+                                     0.6f * std::sin(phi) * std::sqrt(float(i - 1000) / 1000.0f)));
+  }
+  for (const char* motion : {"static", "kinematic"}) {
+    BodySystem bodies;
+    bodies.load(
+        readBodies(
+            nlohmann::json::array(
+                {{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}},
+                 {{"type", "sphere"}, {"radius", 0.2}, {"position", {0, 0.25, 0}}, {"motion", motion}}}),
+            "test.json"),
+        0.03f);
+    EXPECT_EQ(bodies.boundary(0).imaged, std::string(motion) == "static");
+    std::vector<glm::vec3> none(bodies.collocationPoints().size(), glm::vec3(0.0f));
+    bodies.solve(none, stream);
+    std::vector<glm::vec3> u(probes.size(), stream);
+    bodies.addVelocity(probes, u);
+    double sphere = 0.0, plane = 0.0;
+    for (std::size_t i = 0; i < probes.size(); ++i) {
+      if (i < 1000)
+        sphere = std::max(
+            sphere, double(std::abs(glm::dot(u[i], glm::normalize(probes[i] - glm::vec3(0, 0.25f, 0))))));
+      else
+        plane = std::max(plane, double(std::abs(u[i].y)));
+    }
+    std::printf(
+        "[ measured ] %s sphere 0.05 m above the plane in a stream U: max |u.n| %.2e U on the sphere "
+        "(on its surface, between the collocation points), %.2e U on the plane\n",
+        motion, sphere, plane);
+    EXPECT_LT(sphere, 0.01);
+    EXPECT_LT(plane, 1e-5);
+    fields.push_back(u);
+  }
+  double differ = 0.0;
+  for (std::size_t i = 0; i < probes.size(); ++i)
+    differ = std::max(differ, double(glm::length(fields[0][i] - fields[1][i])));
+  std::printf("[ measured ] static (images in the fit) against kinematic (sweeps): max |du| %.2e U\n",
+              differ);
+  EXPECT_LT(differ, 5e-3);
+}
+
 TEST(BodyFlow, AddedMassOfASphereIsHalfItsDisplacedMass) {
   BodySystem bodies;
   bodies.load(oneBody({{"type", "sphere"}, {"radius", 0.2}, {"position", {0.3, 0.1, 0}}}), 0.025f);
