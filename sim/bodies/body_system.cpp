@@ -557,6 +557,34 @@ void BodySystem::contact() {
   }
 }
 
+std::size_t BodySystem::pushOut(std::span<glm::vec3> points, float scale,
+                                std::span<const float> radii) const {
+  std::size_t moved = 0;
+  const float h = 0.25f * spacing_;
+  for (const Body& b : bodies_) {
+    const float reach = glm::length(b.geometry.bounds());
+    moved += parallel::reduce(
+        0, points.size(), std::size_t(0),
+        [&](std::size_t begin, std::size_t end) {
+          std::size_t count = 0;
+          for (std::size_t i = begin; i < end; ++i) {
+            glm::vec3& x = points[i];
+            const float m = radii.empty() ? scale : scale * radii[i];
+            if (glm::length(x - b.position) > reach + m) continue;
+            for (int it = 0; it < 3; ++it) {
+              const float d = b.distance(x);
+              if (d >= m) break;
+              x += (m - d) * b.normal(x, h);
+              if (it == 0) ++count;
+            }
+          }
+          return count;
+        },
+        [](std::size_t a, std::size_t c) { return a + c; });
+  }
+  return moved;
+}
+
 float BodySystem::maxSurfaceSpeed() const {
   float v = 0.0f;
   for (const Body& b : bodies_)

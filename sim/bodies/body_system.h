@@ -26,7 +26,6 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
-#include "engine/parallel.h"
 #include "engine/uniform_grid.h"
 #include "sim/bodies/bodies.h"
 
@@ -98,10 +97,9 @@ class BodySystem {
   // Adds the fitted sources' velocity (and its gradient, when `gradient` is not empty) at `at`.
   void addVelocity(std::span<const glm::vec3> at, std::span<glm::vec3> velocity,
                    std::span<glm::mat3> gradient = {}) const;
-  // Moves every point closer than margin(i) to a body's surface onto that distance along the normal;
-  // returns how many moved.
-  template <typename Margin>
-  std::size_t pushOut(std::span<glm::vec3> points, Margin margin) const;
+  // Moves every point closer than its margin to a body's surface onto that distance along the normal;
+  // returns how many moved. Point i's margin is scale * radii[i], or `scale` when radii is empty.
+  std::size_t pushOut(std::span<glm::vec3> points, float scale, std::span<const float> radii = {}) const;
   // Advances kinematic and dynamic bodies over dt; `density` is the fluid's splatted density excess.
   void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density);
   // Largest speed of any body's surface (m/s), for the time-step cap.
@@ -144,33 +142,5 @@ class BodySystem {
   template <typename Keep>
   void accumulate(const glm::vec3& x, glm::vec3& u, glm::mat3* g, Keep keep) const;
 };
-
-template <typename Margin>
-std::size_t BodySystem::pushOut(std::span<glm::vec3> points, Margin margin) const {
-  std::size_t moved = 0;
-  const float h = 0.25f * spacing_;
-  for (const Body& b : bodies_) {
-    const float reach = glm::length(b.geometry.bounds());
-    moved += parallel::reduce(
-        0, points.size(), std::size_t(0),
-        [&](std::size_t begin, std::size_t end) {
-          std::size_t count = 0;
-          for (std::size_t i = begin; i < end; ++i) {
-            glm::vec3& x = points[i];
-            const float m = margin(i);
-            if (glm::length(x - b.position) > reach + m) continue;
-            for (int it = 0; it < 3; ++it) {
-              const float d = b.distance(x);
-              if (d >= m) break;
-              x += (m - d) * b.normal(x, h);
-              if (it == 0) ++count;
-            }
-          }
-          return count;
-        },
-        [](std::size_t a, std::size_t c) { return a + c; });
-  }
-  return moved;
-}
 
 }  // namespace eddy

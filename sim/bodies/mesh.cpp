@@ -52,9 +52,9 @@ std::vector<std::string_view> words(std::string_view line) {
 
 }  // namespace
 
-TriangleMesh parseObj(const std::string& text, const std::string& path, const std::string& sceneFile,
-                      const std::string& field) {
-  TriangleMesh mesh;
+ObjMesh parseObj(const std::string& text, const std::string& path, const std::string& sceneFile,
+                 const std::string& field) {
+  ObjMesh mesh;
   std::vector<int> faceLine;  // the line of each triangle, for the range check
   std::vector<long long> corners;
   std::size_t start = 0;
@@ -124,7 +124,7 @@ TriangleMesh parseObj(const std::string& text, const std::string& path, const st
   return mesh;
 }
 
-TriangleMesh readObj(const std::string& path, const std::string& sceneFile, const std::string& field) {
+ObjMesh readObj(const std::string& path, const std::string& sceneFile, const std::string& field) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     fail(sceneFile, field, path, "is a directory, not an OBJ file");
@@ -337,7 +337,7 @@ struct MeshSdf::Tree {
 
 MeshSdf::~MeshSdf() = default;
 
-MeshSdf::MeshSdf(TriangleMesh mesh, const std::string& path, const std::string& sceneFile,
+MeshSdf::MeshSdf(ObjMesh mesh, const std::string& path, const std::string& sceneFile,
                  const std::string& field)
     : path_(path), tree_(std::make_unique<Tree>()), id_(nextId.fetch_add(1)) {
   // Weld vertices at exactly the same position; drop triangles that then repeat a vertex (no area).
@@ -503,7 +503,7 @@ glm::vec3 MeshSdf::bounds() const {
 
 std::shared_ptr<const MeshSdf> loadMeshSdf(const std::string& path, float scale, const std::string& sceneFile,
                                            const std::string& field) {
-  TriangleMesh mesh = readObj(path, sceneFile, field);
+  ObjMesh mesh = readObj(path, sceneFile, field);
   for (glm::vec3& v : mesh.vertices) v *= scale;
   return std::make_shared<const MeshSdf>(std::move(mesh), path, sceneFile, field);
 }

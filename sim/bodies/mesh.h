@@ -35,17 +35,17 @@ inline constexpr int kMeshCells = 64;  // lattice cells along the mesh's largest
 inline constexpr int kMeshMargin = 4;  // lattice cells beyond the mesh's box on each side
 inline constexpr std::size_t kMaxObjBytes = std::size_t(64) << 20;  // largest OBJ file read
 
-struct TriangleMesh {
+struct ObjMesh {
   std::vector<glm::vec3> vertices;
   std::vector<std::array<int, 3>> triangles;  // 0-based vertex indices
 };
 
 // Reads the OBJ file at `path`. Errors are InputErrors "sceneFile: field: path: ..." (a missing or unreadable
 // file, one over kMaxObjBytes, a malformed number, an index of 0 or out of range, no triangles).
-TriangleMesh readObj(const std::string& path, const std::string& sceneFile, const std::string& field);
+ObjMesh readObj(const std::string& path, const std::string& sceneFile, const std::string& field);
 // The same for OBJ text already in memory (`path` only names it in errors).
-TriangleMesh parseObj(const std::string& text, const std::string& path, const std::string& sceneFile,
-                      const std::string& field);
+ObjMesh parseObj(const std::string& text, const std::string& path, const std::string& sceneFile,
+                 const std::string& field);
 
 // Where a scene's mesh file `name` is: relative to the directory of `sceneFile` first, then to the current
 // directory (an absolute name as it is). Throws InputError naming every path tried when none exists.
@@ -57,7 +57,7 @@ class MeshSdf {
   // Checks that `mesh` is closed and consistently oriented (else InputError naming sceneFile, field and
   // `path`), turns it outward, and builds the lattice. Cost: one nearest-triangle query per lattice point
   // (about (kMeshCells + 2 kMeshMargin)^3 / 2 for a compact shape), in parallel.
-  MeshSdf(TriangleMesh mesh, const std::string& path, const std::string& sceneFile, const std::string& field);
+  MeshSdf(ObjMesh mesh, const std::string& path, const std::string& sceneFile, const std::string& field);
   ~MeshSdf();
   MeshSdf(const MeshSdf&) = delete;
   MeshSdf& operator=(const MeshSdf&) = delete;
@@ -72,7 +72,7 @@ class MeshSdf {
   glm::vec3 upper() const { return upper_; }
   // Volume (m^3), exact for the triangles (divergence theorem).
   double volume() const { return volume_; }
-  const TriangleMesh& mesh() const { return mesh_; }
+  const ObjMesh& mesh() const { return mesh_; }
   const UniformGrid<float>& grid() const { return grid_; }
   // A number no other MeshSdf of this process has (for caches that key on the grid's address).
   std::uint64_t id() const { return id_; }
@@ -80,7 +80,7 @@ class MeshSdf {
 
  private:
   struct Tree;
-  TriangleMesh mesh_;
+  ObjMesh mesh_;
   std::string path_;
   glm::vec3 lower_{0.0f}, upper_{0.0f};
   double volume_ = 0.0;

@@ -13,7 +13,8 @@ const ParameterBindings<WallSettings>& WallsStage::bindings() {
                 "Closest a vorton may come to a wall or body, in its core radii (tracers: onto the surface).")
           .real("walls.panel_spacing", &S::panelSpacing, 0.0, 10.0, "m",
                 "Spacing of the no-through collocation points on the bodies' surfaces; 0 takes the vortons' "
-                "median core radius (coarsened for a body that would need more than 3000 points). Read when the "
+                "median core radius (coarsened for a body that would need more than 3000 points). Read when "
+                "the "
                 "scene loads.");
   return b;
 }
@@ -44,10 +45,10 @@ void WallsStage::run(SimState& state, StepContext& context) {
     pushOut(state.tracers.position, p, 0.0f);
   }
   if (bodies) {
-    bodies_->pushOut(v.position, [&](std::size_t i) { return settings_.margin * v.radius[i]; });
+    bodies_->pushOut(v.position, settings_.margin, v.radius);
     // Tracers onto the surface, a thousandth of the panel spacing out, so that rounding leaves none inside.
     const float onto = 1e-3f * bodies_->spacing();
-    bodies_->pushOut(state.tracers.position, [onto](std::size_t) { return onto; });
+    bodies_->pushOut(state.tracers.position, onto);
   }
   checkFinite(v.position, "walls", state.stats.step);
 }

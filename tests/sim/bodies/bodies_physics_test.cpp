@@ -71,6 +71,7 @@ TEST(Bodies, NoParticleEntersAFixedSphereInAStream) {
       op["rate"] = 30000;
       op["size"] = {0.1, 0.8, 0.8};
     }
+  j["parameters"]["tracers.grid_spacing"] = 0.05;  // the tracers' velocity grid: the test's cost
   World w;
   w.load(fromJson(j, "sphere-in-stream"));
   ASSERT_GE(w.tracers().size(), 100000u);

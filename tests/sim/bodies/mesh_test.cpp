@@ -29,9 +29,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 // An icosphere of radius r: the icosahedron's faces split in four `levels` times, vertices pushed onto the
 // sphere (so the mesh is inscribed), wound outward.
-TriangleMesh icosphere(int levels, float r) {
+ObjMesh icosphere(int levels, float r) {
   const float g = 0.5f * (1.0f + std::sqrt(5.0f));
-  TriangleMesh m;
+  ObjMesh m;
   m.vertices = {{-1, g, 0},  {1, g, 0},  {-1, -g, 0}, {1, -g, 0}, {0, -1, g},  {0, 1, g},
                 {0, -1, -g}, {0, 1, -g}, {g, 0, -1},  {g, 0, 1},  {-g, 0, -1}, {-g, 0, 1}};
   m.triangles = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
@@ -60,8 +60,8 @@ TriangleMesh icosphere(int levels, float r) {
   return m;
 }
 
-TriangleMesh boxMesh(glm::vec3 e) {
-  TriangleMesh m;
+ObjMesh boxMesh(glm::vec3 e) {
+  ObjMesh m;
   for (int k = 0; k < 8; ++k)
     m.vertices.push_back({(k & 1) ? e.x : -e.x, (k & 2) ? e.y : -e.y, (k & 4) ? e.z : -e.z});
   // Two triangles per face, wound outward.
@@ -79,7 +79,7 @@ float boxDistance(glm::vec3 p, glm::vec3 e) {
   return glm::length(glm::max(q, glm::vec3(0.0f))) + std::min(std::max(q.x, std::max(q.y, q.z)), 0.0f);
 }
 
-std::string writeObj(const std::string& name, const TriangleMesh& m, std::size_t skipFace = std::size_t(-1)) {
+std::string writeObj(const std::string& name, const ObjMesh& m, std::size_t skipFace = std::size_t(-1)) {
   const std::string path = (std::filesystem::temp_directory_path() / name).string();
   std::ofstream out(path);
   out << "# written by mesh_test\n";
@@ -149,7 +149,7 @@ Errors compare(const MeshSdf& sdf, Truth truth, float reach, float band, float s
 
 TEST(Mesh, IcosphereDistanceMatchesTheSphere) {
   const float r = 0.5f;
-  const TriangleMesh m = icosphere(3, r);
+  const ObjMesh m = icosphere(3, r);
   ASSERT_EQ(m.triangles.size(), 1280u);
   const MeshSdf sdf(m, "icosphere", "test.json", "bodies[0].file");
   // The inscribed polyhedron lies up to `sag` inside the sphere: r minus the nearest face plane's distance.
@@ -181,8 +181,7 @@ TEST(Mesh, IcosphereDistanceMatchesTheSphere) {
   EXPECT_EQ(e.wrongSigns, 0);
   EXPECT_NEAR(sdf.volume(), 4.0 / 3.0 * kPi * r * r * r, 0.02 * 4.0 / 3.0 * kPi * r * r * r);
   // The same mesh through an OBJ file.
-  const TriangleMesh read =
-      readObj(writeObj("eddy-mesh-test-icosphere.obj", m), "test.json", "bodies[0].file");
+  const ObjMesh read = readObj(writeObj("eddy-mesh-test-icosphere.obj", m), "test.json", "bodies[0].file");
   EXPECT_EQ(read.vertices.size(), m.vertices.size());
   EXPECT_EQ(read.triangles.size(), m.triangles.size());
 }
@@ -211,7 +210,7 @@ TEST(Mesh, BoxDistanceMatchesTheBox) {
   EXPECT_NEAR(sdf.volume(), 8.0 * 0.3 * 0.2 * 0.4, 1e-6);
   EXPECT_NEAR(sdf.bounds().x, 0.3f, 1e-6f);
   // Wound inside out, it is turned outward: the same distances.
-  TriangleMesh inverted = boxMesh(half);
+  ObjMesh inverted = boxMesh(half);
   for (auto& t : inverted.triangles) std::swap(t[1], t[2]);
   const MeshSdf flipped(inverted, "box", "test.json", "bodies[0].file");
   EXPECT_NEAR(flipped.volume(), sdf.volume(), 1e-9);
@@ -311,14 +310,14 @@ TEST(Mesh, ObjFormsAreRead) {
   const std::string text =
       "# a tetrahedron\no tet\nmtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvn 0 0 1\n"
       "usemtl x\ns off\nf 1/1/1 3/1/1 2/1/1\nf 1//1 2//1 4//1\nf -3/1 -2/1 -1/1\nf 1 4 3\n";
-  const TriangleMesh m = parseObj(text, "tet.obj", "test.json", "bodies[0].file");
+  const ObjMesh m = parseObj(text, "tet.obj", "test.json", "bodies[0].file");
   ASSERT_EQ(m.triangles.size(), 4u);
   EXPECT_EQ(m.triangles[2], (std::array<int, 3>{1, 2, 3}));
   const MeshSdf sdf(m, "tet.obj", "test.json", "bodies[0].file");
   EXPECT_NEAR(sdf.volume(), 1.0 / 6.0, 1e-7);
   EXPECT_LT(sdf.distance(glm::vec3(0.1f)), 0.0f);
   // A quad is two triangles.
-  const TriangleMesh q = parseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", "q.obj", "t", "f");
+  const ObjMesh q = parseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", "q.obj", "t", "f");
   EXPECT_EQ(q.triangles.size(), 2u);
 }
 
@@ -353,7 +352,7 @@ TEST(Mesh, BadInputNamesTheField) {
   EXPECT_NE(open.find("not closed (watertight)"), std::string::npos) << open;
   EXPECT_NE(open.find("3 edges belong to one triangle only"), std::string::npos) << open;
   // Inconsistently wound: one face of the box turned over.
-  TriangleMesh box = boxMesh(glm::vec3(0.1f));
+  ObjMesh box = boxMesh(glm::vec3(0.1f));
   std::swap(box.triangles[3][1], box.triangles[3][2]);
   const std::string wound = error(writeObj("eddy-mesh-test-wound.obj", box));
   EXPECT_NE(wound.find("not consistently oriented"), std::string::npos) << wound;
