@@ -398,7 +398,11 @@ void BodySystem::accumulate(const glm::vec3& x, glm::vec3& u, glm::mat3* g, Keep
 
 void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream) {
   const std::size_t nb = bodies_.size();
-  std::vector<std::vector<double>> base(nb), rhs(nb);
+  // Scratch kept across calls: solve runs at every velocity evaluation.
+  std::vector<std::vector<double>>& base = baseScratch_;
+  std::vector<std::vector<double>>& rhs = rhsScratch_;
+  base.resize(nb);
+  rhs.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const std::size_t s = collocationStart_[b], e = collocationStart_[b + 1];
     base[b].resize(e - s);
@@ -414,7 +418,7 @@ void BodySystem::solve(std::span<const glm::vec3> u, const glm::vec3& freeStream
   bool coupled = nb > 1;
   for (std::size_t b = 0; b < nb; ++b) coupled = coupled || (plane_ && !boundaries_[b].imaged);
   const int maxSweeps = coupled ? 8 : 1;
-  std::vector<double> previous;
+  std::vector<double>& previous = previousScratch_;
   for (int sweep = 0; sweep < maxSweeps; ++sweep) {
     previous = strength_;
     for (std::size_t b = 0; b < nb; ++b) {

@@ -134,6 +134,8 @@ class BodySystem {
     std::size_t size() const { return x.size(); }
   };
   std::vector<Cluster> clusters_;
+  std::vector<std::vector<double>> baseScratch_, rhsScratch_;  // solve's right-hand sides, per body
+  std::vector<double> previousScratch_;                        // solve's strengths of the last sweep
   Points fine_, equivalent_;
   std::vector<double> strength_;  // the fitted strengths, body by body (the images share them)
   std::vector<std::size_t> strengthStart_;

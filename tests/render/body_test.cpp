@@ -212,6 +212,15 @@ RenderSettings coverageSettings(int width, int height) {
   return s;
 }
 
+// On the z axis 3 m out, looking at the origin.
+Camera axisCamera(float fovYDegrees) {
+  Camera camera;
+  camera.eye = {0.0f, 0.0f, 3.0f};
+  camera.target = {0.0f, 0.0f, 0.0f};
+  camera.fovYDegrees = fovYDegrees;
+  return camera;
+}
+
 class BodyTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { renderer_ = OffscreenRenderer::create(240, 180).release(); }
@@ -231,10 +240,7 @@ OffscreenRenderer* BodyTest::renderer_ = nullptr;
 TEST_F(BodyTest, SphereSilhouetteMatchesTheAnalyticProjection) {
   const int n = 200;
   const RenderSettings s = coverageSettings(n, n);
-  Camera camera;
-  camera.eye = {0.0f, 0.0f, 3.0f};
-  camera.target = {0.0f, 0.0f, 0.0f};
-  camera.fovYDegrees = 40.0f;
+  const Camera camera = axisCamera(40.0f);
   const double r = 0.5, distance = 3.0;
   const Image background = renderer_->render(FrameView{}, camera, s);
   const std::vector<BodyView> bodies = {body(BodyShape::Sphere, glm::vec3(0.0f), glm::vec3(float(r)))};
@@ -507,10 +513,7 @@ TEST_F(BodyTest, TheVolumeMarchStopsAtABody) {
   s.width = s.height = n;
   s.smokeAlbedo = 0.0f;
   s.smokeExtinction = 1.0f;
-  Camera camera;
-  camera.eye = {0.0f, 0.0f, 3.0f};
-  camera.target = {0.0f, 0.0f, 0.0f};
-  camera.fovYDegrees = 30.0f;
+  const Camera camera = axisCamera(30.0f);
   const std::vector<BodyView> bodies = {body(BodyShape::Sphere, glm::vec3(0.0f), glm::vec3(0.3f))};
   const Image bare = renderer_->render(withBodies(bodies), camera, s);
   const UniformGrid<float> smoke = reference::sampleSdf(33, [](glm::vec3) { return 0.5f; });
@@ -719,10 +722,7 @@ BodyView meshBody(const UniformGrid<float>& lattice, std::uint64_t id, glm::vec3
 TEST_F(BodyTest, MeshSilhouetteMatchesTheAnalyticProjection) {
   const int n = 200;
   const RenderSettings s = coverageSettings(n, n);
-  Camera camera;
-  camera.eye = {0.0f, 0.0f, 3.0f};
-  camera.target = {0.0f, 0.0f, 0.0f};
-  camera.fovYDegrees = 40.0f;
+  const Camera camera = axisCamera(40.0f);
   const Image background = renderer_->render(FrameView{}, camera, s);
   // The sphere sits at c in the body's frame; the body is placed so that c lands on the world's origin.
   const glm::vec3 c(0.04f, -0.03f, 0.02f);
