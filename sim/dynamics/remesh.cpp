@@ -1,6 +1,7 @@
 #include "sim/dynamics/remesh.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <string>
@@ -11,6 +12,7 @@
 #include <glm/matrix.hpp>
 
 #include "engine/error.h"
+#include "engine/lambda42.h"
 #include "engine/parallel.h"
 
 namespace eddy {
@@ -43,11 +45,12 @@ bool lexLess(const glm::ivec3& a, const glm::ivec3& b) {
   return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x);
 }
 
-// dst = src dilated by a window of 4 along `axis`: dst[n] = OR src[n-3..n]; dst is 3 longer on that axis.
-void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis,
+// dst = src dilated by a window of w along `axis`: dst[n] = OR src[n-w+1..n]; dst is w-1 longer on that
+// axis.
+void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis, int w,
             std::vector<unsigned char>& dst) {
   glm::ivec3 out = dims;
-  out[axis] += 3;
+  out[axis] += w - 1;
   dst.assign(std::size_t(out.x) * out.y * out.z, 0);
   parallel::forEach(
       0, std::size_t(out.z),
@@ -57,7 +60,7 @@ void dilate(const std::vector<unsigned char>& src, glm::ivec3 dims, int axis,
           for (int x = 0; x < out.x; ++x) {
             const glm::ivec3 p(x, y, z);
             unsigned char m = 0;
-            for (int d = 0; d <= 3 && !m; ++d) {
+            for (int d = 0; d < w && !m; ++d) {
               glm::ivec3 q = p;
               q[axis] -= d;
               if (q[axis] < 0 || q[axis] >= dims[axis]) continue;
@@ -83,6 +86,9 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
   out.clear();
   if (n == 0) return stats;
 
+  // Half-width of the kernel's support, in spacings: a particle in cell c reaches nodes c-half+1 .. c+half.
+  const int half = settings.kernel == RemeshKernel::Lambda42 ? 3 : 2;
+  const int window = 2 * half;
   cells_.build(in.position, h, settings.origin);
   const auto order = cells_.order();
 
@@ -114,8 +120,7 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
                       std::max(a.fuel, b.fuel), std::max(a.smoke, b.smoke)};
       });
 
-  // The nodes within reach of some particle (a particle in cell c reaches nodes c-1 .. c+2 per axis), in
-  // ascending (z, y, x) order in both layouts.
+  // The nodes within reach of some particle, in ascending (z, y, x) order in both layouts.
   nodes_.clear();
   if (!cells_.hashed()) {
     const glm::ivec3 lo = cells_.boxLo(), d = cells_.boxDims();
@@ -130,10 +135,11 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
         },
         4096);
     std::vector<unsigned char> a;
-    dilate(mask_, d, 0, tmp_);
-    dilate(tmp_, d + glm::ivec3(3, 0, 0), 1, a);
-    dilate(a, d + glm::ivec3(3, 3, 0), 2, tmp_);
-    const glm::ivec3 nd = d + 3, nlo = lo - 1;
+    const int grow = window - 1;
+    dilate(mask_, d, 0, window, tmp_);
+    dilate(tmp_, d + glm::ivec3(grow, 0, 0), 1, window, a);
+    dilate(a, d + glm::ivec3(grow, grow, 0), 2, window, tmp_);
+    const glm::ivec3 nd = d + grow, nlo = lo - (half - 1);
     const std::size_t plane = std::size_t(nd.x) * nd.y;
     std::vector<std::size_t> start(std::size_t(nd.z) + 1, 0);
     parallel::forEach(0, std::size_t(nd.z), [&](std::size_t z) {
@@ -148,15 +154,16 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
           if (tmp_[z * plane + std::size_t(y) * nd.x + x]) nodes_[o++] = nlo + glm::ivec3(x, y, int(z));
     });
   } else {
-    nodes_.resize(64 * n);
+    const std::size_t reach = std::size_t(window) * window * window;
+    nodes_.resize(reach * n);
     parallel::forEach(
         0, n,
-        [&](std::size_t s) {
-          const glm::ivec3 c = CellList::cellOfLattice(src[s].u);
-          std::size_t o = 64 * s;
-          for (int z = -1; z <= 2; ++z)
-            for (int y = -1; y <= 2; ++y)
-              for (int x = -1; x <= 2; ++x) nodes_[o++] = c + glm::ivec3(x, y, z);
+        [&](std::size_t p) {
+          const glm::ivec3 c = CellList::cellOfLattice(src[p].u);
+          std::size_t o = reach * p;
+          for (int z = 1 - half; z <= half; ++z)
+            for (int y = 1 - half; y <= half; ++y)
+              for (int x = 1 - half; x <= half; ++x) nodes_[o++] = c + glm::ivec3(x, y, z);
         },
         1024);
     std::sort(nodes_.begin(), nodes_.end(), lexLess);
@@ -165,7 +172,7 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
   const std::size_t m = nodes_.size();
   stats.nodes = m;
 
-  // Gather: each node sums its 4x4x4 cells in a fixed order, in double.
+  // Gather: each node sums the (2 half)^3 cells around it in a fixed order, in double.
   const double invCell = 1.0 / (double(h) * h * h);
   omega_.resize(m);
   rho_.resize(m);
@@ -174,23 +181,42 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
   smoke_.resize(m);
   flame_.resize(m);
   age_.resize(m);
-  parallel::forEach(
-      0, m,
-      [&](std::size_t q) {
-        const glm::ivec3 k = nodes_[q];
-        glm::dvec3 w(0.0);
-        double r = 0.0, t = 0.0, f = 0.0, sm = 0.0, fl = 0.0, a = 0.0, aw = 0.0;
-        // The thermal scalars' range over the contributing particles: M4' overshoots at a front (its
-        // negative lobes), and repeated remeshing would grow new extrema of temperature, fuel and soot.
-        double tLo = HUGE_VAL, tHi = -HUGE_VAL, fLo = HUGE_VAL, fHi = -HUGE_VAL, sLo = HUGE_VAL,
-               sHi = -HUGE_VAL;
-        for (int z = k.z - 2; z <= k.z + 1; ++z)
-          for (int y = k.y - 2; y <= k.y + 1; ++y)
-            for (int x = k.x - 2; x <= k.x + 1; ++x)
-              cells_.forEachInCell(glm::ivec3(x, y, z), [&](std::uint32_t s) {
+  const auto gather = [&](auto kernel) {
+    // Each particle's kernel weights per axis at the 2 half nodes it reaches, once: the gather below meets
+    // every (node, particle) pair, (2 half)^3 of them per particle, and looks its weight up from these.
+    axisWeights_.resize(n);
+    cellX_.resize(n);
+    parallel::forEach(
+        0, n,
+        [&](std::size_t p) {
+          const glm::dvec3 u = src[p].u;
+          const glm::ivec3 c = CellList::cellOfLattice(u);
+          cellX_[p] = c.x;
+          for (int axis = 0; axis < 3; ++axis) {
+            const double f = u[axis] - c[axis];
+            for (int j = 0; j < window; ++j) axisWeights_[p][6 * axis + j] = kernel(f - (j - half + 1));
+          }
+        },
+        4096);
+    parallel::forEach(
+        0, m,
+        [&](std::size_t q) {
+          const glm::ivec3 k = nodes_[q];
+          glm::dvec3 w(0.0);
+          double r = 0.0, t = 0.0, f = 0.0, sm = 0.0, fl = 0.0, a = 0.0, aw = 0.0;
+          // The thermal scalars' range over the contributing particles: M4' overshoots at a front (its
+          // negative lobes), and repeated remeshing would grow new extrema of temperature, fuel and soot.
+          double tLo = HUGE_VAL, tHi = -HUGE_VAL, fLo = HUGE_VAL, fHi = -HUGE_VAL, sLo = HUGE_VAL,
+                 sHi = -HUGE_VAL;
+          // Node k takes weight j = k - c + half - 1 of a particle in cell c.
+          for (int z = k.z - half; z < k.z + half; ++z)
+            for (int y = k.y - half; y < k.y + half; ++y) {
+              const int jy = 6 + k.y - y + half - 1, jz = 12 + k.z - z + half - 1;
+              cells_.forEachInRow(k.x - half, k.x + half - 1, y, z, [&](std::uint32_t s) {
                 const Source& p = src[s];
-                const double wt =
-                    m4prime(p.u.x - k.x) * m4prime(p.u.y - k.y) * m4prime(p.u.z - k.z) * p.volume;
+                const std::array<double, 18>& aw3 = axisWeights_[s];
+                const int jx = k.x - cellX_[s] + half - 1;
+                const double wt = aw3[jx] * aw3[jy] * aw3[jz] * p.volume;
                 w += wt * glm::dvec3(p.omega);
                 r += wt * p.rho;
                 t += wt * p.temp;
@@ -205,17 +231,23 @@ RemeshStats Remesher::remesh(const Vortons& in, const RemeshSettings& settings, 
                 a += std::abs(wt) * p.age;
                 aw += std::abs(wt);
               });
-        omega_[q] = glm::vec3(w * invCell);
-        rho_[q] = float(r * invCell);
-        // Clipped to that range (the remesh stage restores the clipped content, sim/dynamics/remesh.h).
-        const bool any = tLo <= tHi && settings.clipScalars;
-        temp_[q] = any ? std::clamp(t * invCell, std::min(tLo, 0.0), tHi) : t * invCell;
-        fuel_[q] = any ? std::clamp(f * invCell, std::min(fLo, 0.0), fHi) : f * invCell;
-        smoke_[q] = any ? std::clamp(sm * invCell, std::min(sLo, 0.0), sHi) : sm * invCell;
-        flame_[q] = float(fl * invCell);
-        age_[q] = aw > 0.0 ? float(a / aw) : 0.0f;
-      },
-      256);
+            }
+          omega_[q] = glm::vec3(w * invCell);
+          rho_[q] = float(r * invCell);
+          // Clipped to that range (the remesh stage restores the clipped content, sim/dynamics/remesh.h).
+          const bool any = tLo <= tHi && settings.clipScalars;
+          temp_[q] = any ? std::clamp(t * invCell, std::min(tLo, 0.0), tHi) : t * invCell;
+          fuel_[q] = any ? std::clamp(f * invCell, std::min(fLo, 0.0), fHi) : f * invCell;
+          smoke_[q] = any ? std::clamp(sm * invCell, std::min(sLo, 0.0), sHi) : sm * invCell;
+          flame_[q] = float(fl * invCell);
+          age_[q] = aw > 0.0 ? float(a / aw) : 0.0f;
+        },
+        256);
+  };
+  if (settings.kernel == RemeshKernel::Lambda42)
+    gather([](double u) { return lambda42(u); });
+  else
+    gather([](double u) { return m4prime(u); });
 
   const float thr = settings.dropThreshold;
   keep_.resize(m);

@@ -4,6 +4,9 @@
 // which reproduces polynomials up to degree 2: sum_k W = 1, sum_k x_k W = x_p, sum_k x_k x_k^T W = x_p x_p^T,
 // so total strength sum omega V, its first moments (linear impulse) and second moments are conserved exactly
 // (up to round-off and the strength of the lattice particles dropped by the threshold).
+// Or, by RemeshSettings::kernel, with the Lambda_{4,2} kernel (engine/lambda42.h: support [-3, 3], C2,
+// degree 3), which conserves the third moments too and damps the barely resolved scales about ten times less:
+// the one to use where a vortex core spans only a few spacings.
 // Each field is carried as its content: node k gets omega_k h^3 = sum_p W omega_p V_p, and likewise density
 // excess, temperature, fuel, smoke and flame (content q V; the thermal scalars in double). The thermal
 // scalars are then clipped (clipScalars) to [min(0, lowest), highest] of the particles that reach the node,
@@ -14,12 +17,15 @@
 // input (|omega| for vorticity); the rest are dropped.
 //
 // Inputs: vortons (SI units as in vortons.h), spacing h (m), lattice origin (m). Output: a new Vortons, in
-// lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) plus O(box) for a compact particle cloud
-// (dense lattice box) or O(64 N log N) when the cloud is spread far apart (sparse node list); parallel and
-// deterministic (identical results for any thread count and for both layouts). Buffers are reused.
+// lattice order (ascending z, y, x), replacing `out`. Cost O(N * 64) (Lambda_{4,2}: 216) plus O(box) for a
+// compact particle cloud (dense lattice box) or O(64 N log N) (216) when the cloud is spread far apart
+// (sparse node list); parallel and deterministic (identical results for any thread count and for both
+// layouts). Buffers are reused.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <vector>
 
 #include <glm/vec3.hpp>
 #include <glm/ext/vector_double3.hpp>
@@ -30,11 +36,16 @@
 
 namespace eddy {
 
+// The redistribution kernel: M4' (support 4^3 nodes) or Lambda_{4,2} (engine/lambda42.h; 6^3 nodes, a
+// third-degree polynomial reproduction that damps under-resolved scales far less).
+enum class RemeshKernel { M4Prime, Lambda42 };
+
 struct RemeshSettings {
   float spacing = 0.0f;         // h, m; must be > 0
   glm::vec3 origin{0.0f};       // a lattice node, m
   float dropThreshold = 1e-4f;  // relative to each field's input maximum; 0 keeps every non-zero node
   bool clipScalars = true;      // clip the thermal scalars to their contributors' range (see above)
+  RemeshKernel kernel = RemeshKernel::M4Prime;
 };
 
 struct RemeshStats {
@@ -79,6 +90,8 @@ class Remesher {
   std::vector<float> rho_, flame_, age_;
   std::vector<double> temp_, fuel_, smoke_;
   std::vector<unsigned char> keep_;
+  std::vector<std::array<double, 18>> axisWeights_;  // per sorted particle: 3 axes x up to 6 nodes
+  std::vector<int> cellX_;                           // per sorted particle: its cell's x
 };
 
 }  // namespace eddy

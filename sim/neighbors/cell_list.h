@@ -79,6 +79,24 @@ class CellList {
     }
   }
 
+  // f(slot) for every point in cells (x0..x1, y, z), in the order forEachInCell visits them cell by cell
+  // (dense layout: one contiguous run of slots).
+  template <typename F>
+  void forEachInRow(int x0, int x1, int y, int z, F&& f) const {
+    if (order_.empty()) return;
+    if (hashed_) {
+      for (int x = x0; x <= x1; ++x) forEachInCell(glm::ivec3(x, y, z), f);
+      return;
+    }
+    const int dy = y - lo_.y, dz = z - lo_.z;
+    x0 = std::max(x0, lo_.x);
+    x1 = std::min(x1, lo_.x + dims_.x - 1);
+    if (dy < 0 || dz < 0 || dy >= dims_.y || dz >= dims_.z || x0 > x1) return;
+    const std::size_t row = denseIndex(glm::ivec3(0, dy, dz));
+    const std::uint32_t s1 = cellStart_[row + std::size_t(x1 - lo_.x) + 1];
+    for (std::uint32_t s = cellStart_[row + std::size_t(x0 - lo_.x)]; s < s1; ++s) f(s);
+  }
+
   // f(s0, s1) for runs of slots [s0, s1) that together hold every point within cutoff of p (and others
   // near it), in the fixed visit order. Dense layout: one run per row of cells. Hashed layout: the points
   // of each cell are not contiguous, so use forEachNeighborSlot.

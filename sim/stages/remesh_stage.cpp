@@ -4,15 +4,21 @@
 #include <utility>
 
 namespace eddy {
+namespace {
+const Choices<RemeshKernel>& kernels() {
+  static const Choices<RemeshKernel> table(
+      "remesh.kernel", {{"lambda42", RemeshKernel::Lambda42}, {"m4prime", RemeshKernel::M4Prime}});
+  return table;
+}
+}  // namespace
 
 const ParameterBindings<RemeshStageSettings>& RemeshStage::bindings() {
   using S = RemeshStageSettings;
   static const auto b =
       ParameterBindings<S>()
-          .integer(
-              "remesh.period", &S::period, 0, 100000, "steps",
-              "Redistribute the vortons onto a lattice (M4' kernel) every this many steps; 0 = never (the "
-              "particles then drift apart and the run goes unstable within some hundred steps).")
+          .integer("remesh.period", &S::period, 0, 100000, "steps",
+                   "Redistribute the vortons onto a lattice every this many steps; 0 = never (the "
+                   "particles then drift apart and the run goes unstable within some hundred steps).")
           .real("remesh.spacing", &S::spacing, 0.0, 10.0, "m",
                 "Lattice spacing of remeshing; 0 = the largest core radius.")
           .real("remesh.threshold", &S::threshold, 0.0, 1.0, "",
@@ -20,7 +26,11 @@ const ParameterBindings<RemeshStageSettings>& RemeshStage::bindings() {
                 "dropped (the kept ones then get back the dropped total strength, impulse and mass).")
           .flag("remesh.project", &S::project,
                 "After each remesh, project the lattice vorticity onto its divergence-free part (omega <- "
-                "omega - grad phi), so the particle field stays the curl of a velocity.");
+                "omega - grad phi), so the particle field stays the curl of a velocity.")
+          .choice("remesh.kernel", &S::kernel, kernels(),
+                  "Redistribution kernel: m4prime (4 nodes a side, second-degree) or lambda42 (6 nodes a "
+                  "side, third-degree: damps a vortex core a few spacings wide ten times less, which keeps a "
+                  "viscous ring's energy but no longer hides what an under-resolved inviscid core does).");
   return b;
 }
 
@@ -35,6 +45,7 @@ void RemeshStage::run(SimState& state, StepContext& context) {
   RemeshSettings rs;
   rs.spacing = spacing;
   rs.dropThreshold = s.threshold;
+  rs.kernel = s.kernel;
   const StrengthMoments before = strengthMoments(v);
   {
     auto scope = context.profiler.scope("remesh");

@@ -1,10 +1,9 @@
-// The remesh stage, every remesh.period steps: M4' redistribution of the vortons onto a lattice of spacing
-// remesh.spacing (0 = the largest core radius; Koumoutsakos 1997), then the solenoidal projection of the
-// lattice vorticity (remesh.project; sim/dynamics/vorticity_projection.h), then the drop of the vortons
-// below remesh.threshold, whose total strength, linear impulse and mass the kept ones get back
-// (restoreMoments). Parameters: remesh.*.
-// Reads: vortons, stats.step. Writes: vortons (replaced), stats.divergenceBefore/After.
-// Profiler rows: remesh, project.
+// The remesh stage, every remesh.period steps: redistribution (remesh.kernel: M4' or Lambda_{4,2}) of the
+// vortons onto a lattice of spacing remesh.spacing (0 = the largest core radius; Koumoutsakos 1997), then the
+// solenoidal projection of the lattice vorticity (remesh.project; sim/dynamics/vorticity_projection.h), then
+// the drop of the vortons below remesh.threshold, whose total strength, linear impulse and mass the kept ones
+// get back (restoreMoments). Parameters: remesh.*. Reads: vortons, stats.step. Writes: vortons (replaced),
+// stats.divergenceBefore/After. Profiler rows: remesh, project.
 #pragma once
 
 #include "engine/parameter_bindings.h"
@@ -19,6 +18,7 @@ struct RemeshStageSettings {
   float spacing = 0.0f;     // m; 0 = the largest core radius
   float threshold = 1e-2f;  // fraction of the largest strength
   bool project = true;
+  RemeshKernel kernel = RemeshKernel::M4Prime;
 };
 
 class RemeshStage final : public Stage {

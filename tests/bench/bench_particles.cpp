@@ -85,12 +85,16 @@ void BM_PseRates(benchmark::State& state) {
 void BM_Remesh(benchmark::State& state) {
   const auto& v = cloud(std::size_t(state.range(0)));
   eddy::parallel::setThreadCount(int(state.range(1)));
+  const eddy::RemeshSettings settings{
+      .spacing = kH,
+      .origin = glm::vec3(0.0f),
+      .dropThreshold = 1e-4f,
+      .kernel = state.range(2) ? eddy::RemeshKernel::Lambda42 : eddy::RemeshKernel::M4Prime};
   eddy::Remesher r;
   eddy::Vortons out;
-  std::size_t kept =
-      r.remesh(v, {.spacing = kH, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f}, out).kept;
+  std::size_t kept = r.remesh(v, settings, out).kept;
   for (auto _ : state) {
-    kept = r.remesh(v, {.spacing = kH, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f}, out).kept;
+    kept = r.remesh(v, settings, out).kept;
     benchmark::DoNotOptimize(out.position.data());
   }
   state.counters["kept"] = double(kept);
@@ -111,9 +115,12 @@ BENCHMARK(BM_CellListBuild)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
 BENCHMARK(BM_PseRates)->Apply(sizes)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+// Args: particles, threads, kernel (0 = M4', 1 = Lambda_{4,2}).
 BENCHMARK(BM_Remesh)
-    ->Args({100000, 1})
-    ->Args({100000, 2})
+    ->Args({100000, 1, 0})
+    ->Args({100000, 2, 0})
+    ->Args({100000, 1, 1})
+    ->Args({100000, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime();

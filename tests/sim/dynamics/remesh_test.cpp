@@ -1,13 +1,19 @@
-// Remeshing with M4': conservation of total strength and of its first and second moments (exact for a
-// kernel reproducing quadratics), identity on particles already on the lattice, the threshold's bookkeeping,
-// and determinism across threads and layouts.
+// Remeshing with M4' and Lambda_{4,2}: conservation of total strength and of its first and second moments
+// (exact for a kernel reproducing quadratics; Lambda_{4,2} the third too), identity on particles already on
+// the lattice, the damping of a barely resolved lattice mode, the threshold's bookkeeping, and determinism
+// across threads and layouts.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <numbers>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "engine/parallel.h"
+#include "engine/lambda42.h"
+#include "engine/m4prime.h"
 #include "sim/dynamics/remesh.h"
 
 namespace eddy {
@@ -64,12 +70,42 @@ void expectConserved(const Moments& a, const Moments& b, double rel) {
   }
 }
 
-TEST(Remesh, ConservesStrengthAndFirstAndSecondMoments) {
+class RemeshKernels : public ::testing::TestWithParam<RemeshKernel> {};
+
+const char* kernelName(RemeshKernel k) {
+  return k == RemeshKernel::Lambda42 ? "lambda42" : "m4prime";
+}
+
+// Third moments of the omega V components, sum c x_a x_b x_c (a <= b <= c), and sum |c| |x|^3.
+void thirdMoments(const Vortons& v, double m3[3][10], double scale[3]) {
+  for (int f = 0; f < 3; ++f) {
+    scale[f] = 0.0;
+    for (int k = 0; k < 10; ++k) m3[f][k] = 0.0;
+  }
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const glm::dvec3 x(v.position[i]);
+    for (int f = 0; f < 3; ++f) {
+      const double c = double(v.vorticity[i][f]) * v.volume[i];
+      scale[f] += std::abs(c) * std::pow(glm::length(x), 3.0);
+      int p = 0;
+      for (int a = 0; a < 3; ++a)
+        for (int b = a; b < 3; ++b)
+          for (int d = b; d < 3; ++d) m3[f][p++] += c * x[a] * x[b] * x[d];
+    }
+  }
+}
+
+TEST_P(RemeshKernels, ConservesStrengthAndFirstAndSecondMoments) {
   const Vortons in = randomBall(4000, 1);
   Remesher r;
   Vortons out;
-  const RemeshStats st = r.remesh(
-      in, {.spacing = 0.07f, .origin = glm::vec3(0.01f), .dropThreshold = 0.0f, .clipScalars = false}, out);
+  const RemeshStats st = r.remesh(in,
+                                  {.spacing = 0.07f,
+                                   .origin = glm::vec3(0.01f),
+                                   .dropThreshold = 0.0f,
+                                   .clipScalars = false,
+                                   .kernel = GetParam()},
+                                  out);
   EXPECT_EQ(st.input, in.size());
   EXPECT_GT(st.kept, in.size() / 2);
   const Moments a = moments(in), b = moments(out);
@@ -79,12 +115,66 @@ TEST(Remesh, ConservesStrengthAndFirstAndSecondMoments) {
     for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(b.m1[f][k] - a.m1[f][k]) / a.scale[f]);
     for (int k = 0; k < 6; ++k) worst = std::max(worst, std::abs(b.m2[f][k] - a.m2[f][k]) / a.scale[f]);
   }
-  std::printf("remesh %zu -> %zu (%zu nodes): worst moment error / sum|content| = %.3g\n", st.input, st.kept,
-              st.nodes, worst);
+  // The third moments: Lambda_{4,2} reproduces cubics, M4' does not.
+  double a3[3][10], b3[3][10], s3[3], t3[3], worst3 = 0.0;
+  thirdMoments(in, a3, s3);
+  thirdMoments(out, b3, t3);
+  for (int f = 0; f < 3; ++f)
+    for (int k = 0; k < 10; ++k) worst3 = std::max(worst3, std::abs(b3[f][k] - a3[f][k]) / s3[f]);
+  std::printf("%s: remesh %zu -> %zu (%zu nodes): worst moment error / sum|content| = %.3g, third %.3g\n",
+              kernelName(GetParam()), st.input, st.kept, st.nodes, worst, worst3);
   expectConserved(a, b, 2e-7);
+  if (GetParam() == RemeshKernel::Lambda42)
+    EXPECT_LT(worst3, 1e-7);  // measured 1.2e-8 (the round-off of float positions)
+  else
+    EXPECT_GT(worst3, 3e-7);  // measured 8e-7
   for (std::size_t i = 0; i < out.size(); ++i) {
     ASSERT_EQ(out.radius[i], 0.07f);
     ASSERT_FLOAT_EQ(out.volume[i], 0.07f * 0.07f * 0.07f);
+  }
+}
+
+// A lattice mode omega_z = cos(k x) carried by particles half a spacing off the nodes: the remeshed nodes
+// carry G cos(k x_node), with G = sum_j W(j - 1/2) cos(k h (j - 1/2)) (the kernel's symbol at that offset).
+// At k h = pi / 4 (eight spacings a wavelength, the scale of a vortex core two spacings wide) M4' loses 1 - G
+// = 8.5e-3 of the amplitude per remesh and Lambda_{4,2} 1.0e-3; at k h = pi / 2 11.6 % and 5.0 %.
+TEST_P(RemeshKernels, DampsABarelyResolvedModeByTheKernelsSymbol) {
+  const float h = 0.125f;
+  for (const int wavelength : {8, 4}) {
+    const double k = 2.0 * std::numbers::pi / (wavelength * h);
+    Vortons in;
+    const int n = 4 * wavelength;  // whole wavelengths along x, periodic content away from the ends
+    for (int i = 0; i < n; ++i) {  // one row along x: y and z sit on the nodes, where the kernel is 1
+      const float x = (float(i) + 0.5f) * h;
+      in.add(glm::vec3(x, 0.0f, 0.0f), {0.0f, 0.0f, float(std::cos(k * x))}, h, h * h * h);
+    }
+    Remesher r;
+    Vortons out;
+    r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f, .kernel = GetParam()}, out);
+    // Least-squares amplitude over the nodes of the row a full kernel support away from its ends.
+    double num = 0.0, den = 0.0;
+    for (std::size_t q = 0; q < out.size(); ++q) {
+      const glm::vec3 p = out.position[q];
+      if (p.y != 0.0f || p.z != 0.0f) continue;
+      if (p.x < 4 * h || p.x > (n - 4) * h) continue;
+      const double c = std::cos(k * p.x);
+      num += out.vorticity[q].z * c;
+      den += c * c;
+    }
+    const double G = num / den;
+    double symbol = 0.0;
+    for (int j = -3; j <= 3; ++j) {
+      const double u = j - 0.5;
+      symbol += (GetParam() == RemeshKernel::Lambda42 ? lambda42(u) : m4prime(u)) * std::cos(k * h * u);
+    }
+    std::printf("%s: k h = pi/%d: amplitude after one remesh %.6f (symbol %.6f)\n", kernelName(GetParam()),
+                wavelength / 2, G, symbol);
+    EXPECT_NEAR(G, symbol, 1e-5);
+    const double loss = 1.0 - G;
+    if (GetParam() == RemeshKernel::Lambda42)
+      EXPECT_LT(loss, wavelength == 8 ? 1.5e-3 : 0.06);
+    else
+      EXPECT_GT(loss, wavelength == 8 ? 7e-3 : 0.1);
   }
 }
 
@@ -104,8 +194,8 @@ TEST(Remesh, ThresholdDropsOnlyWhatItReports) {
   EXPECT_NEAR(b.m0[3] + st.droppedDensity, a.m0[3], 2e-7 * a.scale[3]);
 }
 
-TEST(Remesh, ParticlesOnTheLatticeAreUnchanged) {
-  // M4' interpolates: W(0) = 1 and W(+-1) = W(+-2) = 0, so lattice particles map to themselves.
+TEST_P(RemeshKernels, ParticlesOnTheLatticeAreUnchanged) {
+  // Both kernels interpolate: W(0) = 1 and W(nonzero integer) = 0, so lattice particles map to themselves.
   Vortons in;
   const float h = 0.125f;  // exact in binary, so positions are exactly on nodes
   for (int k = 0; k < 5; ++k)
@@ -115,7 +205,7 @@ TEST(Remesh, ParticlesOnTheLatticeAreUnchanged) {
                {float(i + 1), float(j - 2), float(k) * 0.5f + 0.1f}, h, h * h * h, float(i + j + k) + 1.0f);
   Remesher r;
   Vortons out;
-  r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 1e-6f}, out);
+  r.remesh(in, {.spacing = h, .origin = glm::vec3(0.0f), .dropThreshold = 1e-6f, .kernel = GetParam()}, out);
   ASSERT_EQ(out.size(), in.size());
   for (std::size_t i = 0; i < in.size(); ++i) {  // both in (z, y, x) lattice order
     EXPECT_EQ(out.position[i], in.position[i]);
@@ -133,9 +223,10 @@ bool sameVortons(const Vortons& a, const Vortons& b) {
          eq(a.fuel, b.fuel);
 }
 
-TEST(Remesh, DeterministicAcrossThreadsAndLayouts) {
+TEST_P(RemeshKernels, DeterministicAcrossThreadsAndLayouts) {
   const Vortons in = randomBall(20000, 3);
-  const RemeshSettings s{.spacing = 0.05f, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f};
+  const RemeshSettings s{
+      .spacing = 0.05f, .origin = glm::vec3(0.0f), .dropThreshold = 1e-4f, .kernel = GetParam()};
   Vortons out[3];
   for (int t = 1; t <= 2; ++t) {
     parallel::setThreadCount(t);
@@ -151,7 +242,7 @@ TEST(Remesh, DeterministicAcrossThreadsAndLayouts) {
   EXPECT_TRUE(sameVortons(out[0], out[2]));
 }
 
-TEST(Remesh, FarApartCloudsAndEmptyInput) {
+TEST_P(RemeshKernels, FarApartCloudsAndEmptyInput) {
   Vortons in = randomBall(500, 4);
   const Vortons far = randomBall(500, 5, glm::vec3(2e4f, 0.0f, -1e4f));
   for (std::size_t i = 0; i < far.size(); ++i) {
@@ -161,15 +252,26 @@ TEST(Remesh, FarApartCloudsAndEmptyInput) {
   }
   Remesher r;
   Vortons out;
-  const RemeshStats st = r.remesh(
-      in, {.spacing = 0.1f, .origin = glm::vec3(0.0f), .dropThreshold = 0.0f, .clipScalars = false}, out);
-  EXPECT_LT(st.nodes, 64 * in.size());
+  const RemeshStats st = r.remesh(in,
+                                  {.spacing = 0.1f,
+                                   .origin = glm::vec3(0.0f),
+                                   .dropThreshold = 0.0f,
+                                   .clipScalars = false,
+                                   .kernel = GetParam()},
+                                  out);
+  EXPECT_LT(st.nodes, (GetParam() == RemeshKernel::Lambda42 ? 216 : 64) * in.size());
   const Moments a = moments(in), b = moments(out);
   for (int f = 0; f < 6; ++f) EXPECT_NEAR(b.m0[f], a.m0[f], 2e-7 * a.scale[f]);
   Vortons empty, none;
-  EXPECT_EQ(r.remesh(empty, {.spacing = 0.1f}, none).kept, 0u);
+  EXPECT_EQ(r.remesh(empty, {.spacing = 0.1f, .kernel = GetParam()}, none).kept, 0u);
   EXPECT_TRUE(none.empty());
 }
+
+INSTANTIATE_TEST_SUITE_P(Remesh, RemeshKernels,
+                         ::testing::Values(RemeshKernel::M4Prime, RemeshKernel::Lambda42),
+                         [](const ::testing::TestParamInfo<RemeshKernel>& i) {
+                           return std::string(kernelName(i.param));
+                         });
 
 }  // namespace
 }  // namespace eddy
