@@ -5,7 +5,8 @@
 // What it buys is less damping of what the lattice barely resolves: a remesh multiplies a lattice mode of
 // wavenumber k, on particles that have moved off the nodes, by a factor whose shortfall from 1 (averaged over
 // the offset) is 4.3e-3 for M4' and 4.8e-4 for Lambda_{4,2} at k h = pi / 4, and 2.8e-4 against 1e-5 at
-// k h = pi / 8 (docs/stability.md): a vortex core two spacings wide loses a tenth of the energy per remesh.
+// k h = pi / 8. A thin inviscid ring whose core spans two spacings keeps its energy to 0.34 % over 400 steps
+// with it, against 6.8 % with M4' (docs/stability.md).
 #pragma once
 
 namespace eddy {
