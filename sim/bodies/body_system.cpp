@@ -225,6 +225,8 @@ void BodySystem::load(SceneBodies scene, float spacing, std::size_t maxPoints) {
   plane_ = scene.plane;
   bodies_ = std::move(scene.bodies);
   boundaries_.assign(bodies_.size(), {});
+  massProperties_.clear();
+  for (const Body& body : bodies_) massProperties_.push_back(body.geometry.massProperties());
   spacing_ = spacing;
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     const Body& body = bodies_[b];
@@ -467,11 +469,12 @@ void BodySystem::addVelocity(std::span<const glm::vec3> at, std::span<glm::vec3>
       64);
 }
 
-glm::vec3 BodySystem::buoyancy(std::size_t i, const BodyMotionSettings& s,
-                               const UniformGrid<float>& density) const {
+glm::vec3 BodySystem::buoyancy(std::size_t i, const BodyMotionSettings& s, const UniformGrid<float>& density,
+                               glm::vec3* torque, const glm::vec3& about) const {
   const Body& b = bodies_[i];
   const BodyBoundary& bb = boundaries_[i];
   double mass = 0.0;
+  glm::dvec3 moment(0.0);  // sum of (x - about) * displaced mass
   const GridGeometry& g = density.geometry();
   const glm::vec3 lo = g.origin, hi = density.empty() ? lo : g.extentMax();
   for (const glm::vec3& p : bb.interior) {
@@ -480,8 +483,20 @@ glm::vec3 BodySystem::buoyancy(std::size_t i, const BodyMotionSettings& s,
     if (!density.empty() && glm::all(glm::greaterThanEqual(x, lo)) && glm::all(glm::lessThanEqual(x, hi)))
       rho += double(density.sample(x));
     mass += rho * bb.interiorWeight;
+    moment += rho * bb.interiorWeight * glm::dvec3(x - about);
   }
+  // Each interior point's share -rho w g acts at the point: the torque is (sum (x - c) rho w) x (-g).
+  if (torque) *torque = glm::vec3(glm::cross(moment, -glm::dvec3(s.gravity)));
   return -float(mass) * s.gravity;
+}
+
+glm::mat3 BodySystem::inertia(std::size_t i) const {
+  const glm::mat3 r = glm::mat3_cast(bodies_[i].orientation);
+  return float(bodies_[i].density) * (r * glm::mat3(massProperties_[i].inertia) * glm::transpose(r));
+}
+
+glm::vec3 BodySystem::centroid(std::size_t i) const {
+  return bodies_[i].toWorld(glm::vec3(massProperties_[i].centroid));
 }
 
 glm::mat3 BodySystem::addedMass(std::size_t i, double ambientDensity) const {
@@ -492,41 +507,52 @@ glm::mat3 BodySystem::addedMass(std::size_t i, double ambientDensity) const {
 void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density) {
   if (bodies_.empty()) return;
   const float h = float(dt);
+  auto rotate = [](glm::quat q, const glm::vec3& w, float t) {
+    const float speed = glm::length(w);
+    return speed > 0.0f ? glm::normalize(glm::angleAxis(speed * t, w / speed) * q) : q;
+  };
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     Body& b = bodies_[i];
     if (b.motion == BodyMotion::Static) continue;
-    if (b.motion == BodyMotion::Dynamic) {
-      // (m + M_a) dV/dt = m g + B: the added mass on the left keeps a light body's step stable.
-      const float m = float(b.mass());
-      const glm::vec3 force = m * s.gravity + buoyancy(i, s, density);
-      const glm::mat3 inertia = glm::mat3(m) + addedMass(i, s.ambientDensity);
-      b.velocity += h * (glm::inverse(inertia) * force);
+    if (b.motion != BodyMotion::Dynamic) {
+      b.position += h * b.velocity;
+      b.orientation = rotate(b.orientation, b.angularVelocity, h);
+      continue;
     }
-    b.position += h * b.velocity;
-    const float w = glm::length(b.angularVelocity);
-    if (w > 0.0f)
-      b.orientation = glm::normalize(glm::angleAxis(w * h, b.angularVelocity / w) * b.orientation);
+    // The centroid moves under the forces, the body turns about it. Body::velocity is its origin's.
+    const glm::vec3 localCentroid(massProperties_[i].centroid);
+    const glm::vec3 arm = b.orientation * localCentroid;  // origin -> centroid
+    glm::vec3 c = b.position + arm;
+    glm::vec3 vc = b.velocity + glm::cross(b.angularVelocity, arm);
+    // (m + M_a) dV/dt = m g + B: the added mass on the left keeps a light body's step stable.
+    const float m = float(b.mass());
+    glm::vec3 torque(0.0f);
+    const glm::vec3 force = m * s.gravity + buoyancy(i, s, density, &torque, c);
+    const glm::mat3 translational = glm::mat3(m) + addedMass(i, s.ambientDensity);
+    vc += h * (glm::inverse(translational) * force);
+    // dL/dt = torque for L = I w (world frame); w follows from L and the turned inertia tensor. The turn is
+    // the midpoint rule's (by the spin at the half-turned orientation), second order in h.
+    const glm::quat q0 = b.orientation;
+    const glm::vec3 L = inertia(i) * b.angularVelocity + h * torque;
+    b.orientation = rotate(q0, glm::inverse(inertia(i)) * L, 0.5f * h);
+    const glm::vec3 wHalf = glm::inverse(inertia(i)) * L;
+    b.orientation = rotate(q0, wHalf, h);
+    b.angularVelocity = glm::inverse(inertia(i)) * L;
+    c += h * vc;
+    const glm::vec3 arm1 = b.orientation * localCentroid;
+    b.position = c - arm1;
+    b.velocity = vc - glm::cross(b.angularVelocity, arm1);
   }
-  contact();
+  contact(s.ambientDensity, h, glm::length(s.gravity));
   refresh();
 }
 
-void BodySystem::contact() {
+void BodySystem::contact(double ambientDensity, float dt, float gravity) {
   const float h = 0.25f * spacing_;
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     Body& a = bodies_[i];
     if (a.motion != BodyMotion::Dynamic) continue;
-    // Against the plane: the deepest surface point is lifted onto it; the normal velocity is reflected.
-    if (plane_) {
-      float deepest = 0.0f;
-      for (const SurfaceSample& s : boundaries_[i].collocation)
-        deepest = std::min(deepest, plane_->distance(a.toWorld(s.position)));
-      if (deepest < 0.0f) {
-        a.position -= deepest * plane_->normal;
-        const float vn = glm::dot(a.velocity, plane_->normal);
-        if (vn < 0.0f) a.velocity -= (1.0f + a.restitution) * vn * plane_->normal;
-      }
-    }
+    if (plane_) contactPlane(i, ambientDensity, dt, gravity);
     // Against the other bodies: surface points of `a` inside body `o` push `a` out along o's normal.
     for (std::size_t j = 0; j < bodies_.size(); ++j) {
       if (j == i) continue;
@@ -559,6 +585,63 @@ void BodySystem::contact() {
       }
     }
   }
+}
+
+// Body i against the plane: lifted so that its deepest point (its support point along the plane's downward
+// normal, exact for the primitives) lies on it; then normal impulses at the contact points, the support point
+// and the collocation points within a quarter spacing of the plane, solved together by projected
+// Gauss-Seidel with accumulated impulses (each point's total stays a push, never a pull): a point on the
+// plane that was approaching leaves at restitution times its approach speed (or rests, below the speed
+// gravity gives in a step), one a gap above it may approach no faster than closes the gap in the step.
+// That stops a face rocking on the plane as well as a corner's fall. No friction.
+void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, float gravity) {
+  Body& a = bodies_[i];
+  const glm::vec3 n = plane_->normal;
+  const glm::vec3 down = glm::conjugate(a.orientation) * -n;
+  const float deepest = plane_->distance(a.position) - a.geometry.support(down);
+  if (!(deepest < 0.0f)) return;
+  a.position -= deepest * n;
+  const float band = 0.25f * boundaries_[i].spacing;
+  std::vector<glm::vec3> points{a.toWorld(a.geometry.supportPoint(down))};
+  for (const SurfaceSample& s : boundaries_[i].collocation) {
+    const glm::vec3 x = a.toWorld(s.position);
+    if (plane_->distance(x) < band) points.push_back(x);
+  }
+  const glm::vec3 c = centroid(i);
+  glm::vec3 vc = a.velocity + glm::cross(a.angularVelocity, c - a.position);  // the centroid's
+  glm::vec3 w = a.angularVelocity;
+  const glm::mat3 translational = glm::mat3(float(a.mass())) + addedMass(i, ambientDensity);
+  const glm::mat3 invM = glm::inverse(translational), invI = glm::inverse(inertia(i));
+  const float resting = 2.0f * gravity * dt;
+  std::vector<float> target(points.size()), k(points.size()), total(points.size(), 0.0f);
+  bool approaching = false;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    const glm::vec3 r = points[p] - c;
+    const float vn = glm::dot(vc + glm::cross(w, r), n);
+    // A point a gap above the plane may close it within the step (a speculative contact); one on it
+    // rebounds with the restitution, or rests.
+    const float gap = std::max(0.0f, plane_->distance(points[p]));
+    approaching = approaching || vn < -gap / dt;
+    target[p] = gap > 1e-6f ? -gap / dt : (vn < -resting ? -a.restitution * vn : 0.0f);
+    k[p] = glm::dot(invM * n, n) + glm::dot(glm::cross(invI * glm::cross(r, n), r), n);
+  }
+  if (!approaching) return;
+  for (int sweep = 0; sweep < 30; ++sweep) {
+    float change = 0.0f;
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const glm::vec3 r = points[p] - c;
+      const float vn = glm::dot(vc + glm::cross(w, r), n);
+      const float next = std::max(0.0f, total[p] + (target[p] - vn) / k[p]);
+      const float dj = next - total[p];
+      total[p] = next;
+      vc += dj * (invM * n);
+      w += dj * (invI * glm::cross(r, n));
+      change = std::max(change, std::abs(dj));
+    }
+    if (change <= 1e-6f * (std::abs(total[0]) + 1e-12f)) break;
+  }
+  a.angularVelocity = w;
+  a.velocity = vc - glm::cross(w, c - a.position);
 }
 
 std::size_t BodySystem::pushOut(std::span<glm::vec3> points, float scale,

@@ -15,7 +15,10 @@
 //
 // The same fit gives each body's added-mass tensor (M_jk = -rho0 \oint phi_k n_j dA for unit translations),
 // with which a dynamic body's translation is integrated implicitly (stable for bodies lighter than the
-// fluid), under gravity and the buoyancy of the fluid's density field integrated over the body.
+// fluid), under gravity and the buoyancy of the fluid's density field integrated over the body. Its rotation
+// follows Euler's equations about its centroid (the angular momentum I w is advanced by the buoyancy's and
+// the contacts' torques, then w = I^-1 L in the new orientation, so a free body keeps L exactly); the fluid's
+// added inertia to rotation and its vortical force and torque are not modelled.
 #pragma once
 
 #include <cstdint>
@@ -104,18 +107,27 @@ class BodySystem {
   void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density);
   // Largest speed of any body's surface (m/s), for the time-step cap.
   float maxSurfaceSpeed() const;
-  // The fluid's buoyancy on body i: -g times the fluid mass its volume displaces (N).
-  glm::vec3 buoyancy(std::size_t i, const BodyMotionSettings& s, const UniformGrid<float>& density) const;
+  // The fluid's buoyancy on body i: -g times the fluid mass its volume displaces (N); with `torque`, also its
+  // moment about world point `about` (N m), which a density field that varies across the body makes.
+  glm::vec3 buoyancy(std::size_t i, const BodyMotionSettings& s, const UniformGrid<float>& density,
+                     glm::vec3* torque = nullptr, const glm::vec3& about = glm::vec3(0.0f)) const;
+  // Body i's mass properties at its density: the inertia tensor about its centroid in the world frame
+  // (kg m^2) and the centroid's world position (m).
+  glm::mat3 inertia(std::size_t i) const;
+  glm::vec3 centroid(std::size_t i) const;
   // Body i's added-mass tensor in the world frame (kg).
   glm::mat3 addedMass(std::size_t i, double ambientDensity) const;
   std::vector<BodyView> views() const;
 
  private:
   void refresh();  // world-frame collocation points after the bodies moved
-  void contact();  // non-penetration with restitution: dynamic bodies against the plane and other bodies
+  void contact(double ambientDensity, float dt, float gravity);  // non-penetration with restitution: dynamic
+                                                                 // bodies against the plane and other bodies
+  void contactPlane(std::size_t i, double ambientDensity, float dt, float gravity);
   std::optional<Plane> plane_;
   std::vector<Body> bodies_;
   std::vector<BodyBoundary> boundaries_;
+  std::vector<ShapeGeometry::MassProperties> massProperties_;  // per body, unit density, body frame
   float spacing_ = 0.0f;
   std::vector<glm::vec3> collocation_, collocationNormal_;
   std::vector<std::size_t> collocationStart_;  // body b's points are [start[b], start[b+1])

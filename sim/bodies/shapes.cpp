@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 #include <glm/vec2.hpp>
 
 #include "sim/bodies/mesh.h"
@@ -66,6 +67,104 @@ glm::vec3 ShapeGeometry::normal(const glm::vec3& p, float h) const {
                     distance(p + glm::vec3(0, 0, h)) - distance(p - glm::vec3(0, 0, h)));
   const float l = glm::length(g);
   return l > 0.0f ? g / l : glm::vec3(0.0f, 1.0f, 0.0f);
+}
+
+glm::vec3 ShapeGeometry::supportPoint(const glm::vec3& d) const {
+  const glm::vec3& e = size;
+  const auto sign = [](float x) { return x > 0.0f ? 1.0f : (x < 0.0f ? -1.0f : 0.0f); };
+  const float l = glm::length(d);
+  switch (shape) {
+    case BodyShape::Sphere:
+      return l > 0.0f ? e.x * d / l : glm::vec3(0.0f);
+    case BodyShape::Box:
+      return e * glm::vec3(sign(d.x), sign(d.y), sign(d.z));
+    case BodyShape::Capsule:
+      return glm::vec3(0.0f, e.y * sign(d.y), 0.0f) + (l > 0.0f ? e.x * d / l : glm::vec3(0.0f));
+    case BodyShape::Cylinder: {
+      const float r = std::hypot(d.x, d.z);
+      return glm::vec3(r > 0.0f ? e.x * d.x / r : 0.0f, e.y * sign(d.y), r > 0.0f ? e.x * d.z / r : 0.0f);
+    }
+    case BodyShape::Mesh:
+      if (mesh && !mesh->mesh().vertices.empty()) {
+        glm::vec3 best = mesh->mesh().vertices.front();
+        for (const glm::vec3& v : mesh->mesh().vertices)
+          if (glm::dot(v, d) > glm::dot(best, d)) best = v;
+        return best;
+      }
+      break;
+    default:
+      break;
+  }
+  const glm::vec3 b = bounds();
+  return b * glm::vec3(sign(d.x), sign(d.y), sign(d.z));
+}
+
+ShapeGeometry::MassProperties ShapeGeometry::massProperties() const {
+  MassProperties m;
+  const double a = size.x, b = size.y, c = size.z;
+  // Inertia about the centroid of a solid box of half extents (x, y, z) and volume v.
+  const auto box = [](double x, double y, double z, double v) {
+    return glm::dmat3(v / 3.0 * (y * y + z * z), 0.0, 0.0, 0.0, v / 3.0 * (x * x + z * z), 0.0, 0.0, 0.0,
+                      v / 3.0 * (x * x + y * y));
+  };
+  switch (shape) {
+    case BodyShape::Sphere:
+      m.volume = volume();
+      m.inertia = glm::dmat3(0.4 * m.volume * a * a);
+      return m;
+    case BodyShape::Box:
+      m.volume = volume();
+      m.inertia = box(a, b, c, m.volume);
+      return m;
+    case BodyShape::Cylinder: {  // radius a, half height b, axis y
+      m.volume = volume();
+      const double across = m.volume * (3.0 * a * a + 4.0 * b * b) / 12.0;
+      m.inertia = glm::dmat3(across, 0.0, 0.0, 0.0, 0.5 * m.volume * a * a, 0.0, 0.0, 0.0, across);
+      return m;
+    }
+    case BodyShape::Capsule: {
+      // The cylinder (height 2b) and two hemispheres, each with its centroid 3a/8 beyond the cylinder's end
+      // and inertia 83/320 v a^2 across its own centroid (parallel axes to the capsule's centre).
+      const double vc = kPi * a * a * 2.0 * b, vh = 2.0 / 3.0 * kPi * a * a * a;
+      m.volume = vc + 2.0 * vh;
+      const double along = 0.5 * vc * a * a + 2.0 * vh * 0.4 * a * a;
+      const double across =
+          vc * (3.0 * a * a + 4.0 * b * b) / 12.0 + 2.0 * vh * (0.4 * a * a + b * b + 0.75 * b * a);
+      m.inertia = glm::dmat3(across, 0.0, 0.0, 0.0, along, 0.0, 0.0, 0.0, across);
+      return m;
+    }
+    case BodyShape::Mesh: {
+      if (!mesh) return m;
+      // Tetrahedra from the origin to each outward triangle (divergence theorem): volume det / 6, first
+      // moment volume (p + q + r) / 4, second moment (volume / 20) (p p^T + q q^T + r r^T + s s^T), s = p + q
+      // + r.
+      const ObjMesh& o = mesh->mesh();
+      glm::dvec3 first(0.0);
+      glm::dmat3 second(0.0);
+      for (const auto& t : o.triangles) {
+        const glm::dvec3 p(o.vertices[t[0]]), q(o.vertices[t[1]]), r(o.vertices[t[2]]);
+        const double v = glm::dot(p, glm::cross(q, r)) / 6.0;
+        const glm::dvec3 sum = p + q + r;
+        m.volume += v;
+        first += v * sum / 4.0;
+        second += v / 20.0 *
+                  (glm::outerProduct(p, p) + glm::outerProduct(q, q) + glm::outerProduct(r, r) +
+                   glm::outerProduct(sum, sum));
+      }
+      if (!(m.volume > 0.0)) return m;
+      m.centroid = first / m.volume;
+      const glm::dmat3 central = second - m.volume * glm::outerProduct(m.centroid, m.centroid);
+      const double trace = central[0][0] + central[1][1] + central[2][2];
+      m.inertia = trace * glm::dmat3(1.0) - central;
+      return m;
+    }
+    default: {
+      const glm::vec3 e = bounds();
+      m.volume = 8.0 * double(e.x) * e.y * e.z;
+      m.inertia = box(e.x, e.y, e.z, m.volume);
+      return m;
+    }
+  }
 }
 
 glm::vec3 ShapeGeometry::bounds() const {

@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include <glm/ext/matrix_double3x3.hpp>
+#include <glm/ext/vector_double3.hpp>
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "engine/frame_view.h"
@@ -29,6 +32,22 @@ struct ShapeGeometry {
   float distance(const glm::vec3& p) const;
   // The outward unit normal (the normalized gradient of `distance`, by central differences of step h).
   glm::vec3 normal(const glm::vec3& p, float h) const;
+  // The support point: a point x of the solid with the largest d . x, for a body-frame direction d (m): exact
+  // for the sphere, box, capsule and cylinder (a face's or an edge's centre where d ties, e.g. a box's bottom
+  // face for d = -y) and a mesh's vertices; for the containers, a corner of their bounding box.
+  glm::vec3 supportPoint(const glm::vec3& d) const;
+  // The support function d . supportPoint(d) (m).
+  float support(const glm::vec3& d) const { return glm::dot(d, supportPoint(d)); }
+  // Mass properties at unit density (exact for every solid shape; a mesh's for its triangles): the volume
+  // (m^3), the centroid in the body frame (m; the origin but for a mesh) and the inertia tensor about the
+  // centroid (m^5: times the density, kg m^2). The containers are never dynamic and report their bounding
+  // box's.
+  struct MassProperties {
+    double volume = 0.0;
+    glm::dvec3 centroid{0.0};
+    glm::dmat3 inertia{0.0};
+  };
+  MassProperties massProperties() const;
   // Half extents of a box holding the solid, centred on the body's origin (m).
   glm::vec3 bounds() const;
   // Volume of the solid (m^3), exact for every shape (a mesh's for its triangles).

@@ -147,7 +147,7 @@ TEST(BodyScenes, FloatingBallRisesAndHeavyBallSettlesOnTheGround) {
       w.stats().time, lightY0, light.position.y, light.velocity.y, heavy.position.y, rest,
       glm::length(heavy.velocity));
   EXPECT_GT(light.position.y, lightY0 + 0.5f);
-  EXPECT_NEAR(heavy.position.y, rest, 0.005f);
+  EXPECT_NEAR(heavy.position.y, rest, 1e-4f);  // contact lifts the sphere's lowest point onto the ground
   EXPECT_LT(glm::length(heavy.velocity), 0.1f);
 }
 

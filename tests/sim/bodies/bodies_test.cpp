@@ -2,10 +2,14 @@
 // potential flow past a sphere, the added mass against 1/2 rho V, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/matrix.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
@@ -40,6 +44,74 @@ TEST(Shapes, DistancesMatchTheirClosedForms) {
     ShapeGeometry c{s, glm::vec3(0.3f), 0.05f};
     EXPECT_GT(c.distance(glm::vec3(0.0f, s == BodyShape::Bowl ? -0.15f : 0.0f, 0.0f)), 0.1f) << shapeName(s);
     EXPECT_LT(c.distance(glm::vec3(0.0f, -0.325f, 0.0f)), 0.0f) << shapeName(s);  // in the floor
+  }
+}
+
+// The support function (the largest d . x over the solid) against the largest over a fine sampling of the
+// surface, in random directions: never below it, and above it by no more than the sampling's reach.
+TEST(Shapes, SupportFunctionIsTheFarthestPointOfTheSolid) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g;
+  const std::vector<ShapeGeometry> shapes = {{BodyShape::Sphere, glm::vec3(0.25f), 0.0f},
+                                             {BodyShape::Box, glm::vec3(0.2f, 0.1f, 0.3f), 0.0f},
+                                             {BodyShape::Cylinder, glm::vec3(0.2f, 0.3f, 0.2f), 0.0f},
+                                             {BodyShape::Capsule, glm::vec3(0.1f, 0.2f, 0.1f), 0.0f}};
+  const float spacing = 0.005f;
+  for (const ShapeGeometry& shape : shapes) {
+    const std::vector<SurfaceSample> surface = sampleSurface(shape, spacing);
+    float worst = 0.0f;
+    for (int k = 0; k < 50; ++k) {
+      const glm::vec3 d = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+      float sampled = -INFINITY;
+      for (const SurfaceSample& s : surface) sampled = std::max(sampled, glm::dot(s.position, d));
+      const float h = shape.support(d);
+      EXPECT_GE(h, sampled - 1e-5f) << shapeName(shape.shape);
+      worst = std::max(worst, h - sampled);
+    }
+    std::printf("%s: support - sampled max at most %.2e m (samples %.3f m apart)\n", shapeName(shape.shape),
+                worst, spacing);
+    EXPECT_LT(worst, spacing) << shapeName(shape.shape);
+  }
+}
+
+// Volume, centroid and inertia tensor of each dynamic-capable primitive against a lattice integration of its
+// signed distance (the points with distance < 0 on a lattice of 1/150 of its bounding box).
+TEST(Shapes, MassPropertiesMatchALatticeIntegrationOfTheSolid) {
+  const std::vector<ShapeGeometry> shapes = {{BodyShape::Sphere, glm::vec3(0.25f), 0.0f},
+                                             {BodyShape::Box, glm::vec3(0.2f, 0.1f, 0.3f), 0.0f},
+                                             {BodyShape::Cylinder, glm::vec3(0.2f, 0.3f, 0.2f), 0.0f},
+                                             {BodyShape::Capsule, glm::vec3(0.1f, 0.2f, 0.1f), 0.0f}};
+  for (const ShapeGeometry& shape : shapes) {
+    const glm::vec3 e = shape.bounds();
+    const int n = 150;
+    const glm::dvec3 step = 2.0 * glm::dvec3(e) / double(n);
+    const double cell = step.x * step.y * step.z;
+    double volume = 0.0;
+    glm::dvec3 first(0.0);
+    glm::dmat3 second(0.0);
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const glm::dvec3 p = -glm::dvec3(e) + (glm::dvec3(i, j, k) + 0.5) * step;
+          if (!(shape.distance(glm::vec3(p)) < 0.0f)) continue;
+          volume += cell;
+          first += cell * p;
+          second += cell * glm::outerProduct(p, p);
+        }
+    const glm::dvec3 c = first / volume;
+    const glm::dmat3 central = second - volume * glm::outerProduct(c, c);
+    const glm::dmat3 lattice = (central[0][0] + central[1][1] + central[2][2]) * glm::dmat3(1.0) - central;
+    const ShapeGeometry::MassProperties m = shape.massProperties();
+    const double scale = m.inertia[0][0] + m.inertia[1][1] + m.inertia[2][2];
+    std::printf("%s: volume %.6e (lattice %.6e), inertia diag %.4e %.4e %.4e (lattice %.4e %.4e %.4e)\n",
+                shapeName(shape.shape), m.volume, volume, m.inertia[0][0], m.inertia[1][1], m.inertia[2][2],
+                lattice[0][0], lattice[1][1], lattice[2][2]);
+    EXPECT_NEAR(m.volume, volume, 5e-3 * m.volume) << shapeName(shape.shape);
+    EXPECT_NEAR(glm::length(c), 0.0, 1e-3 * glm::length(glm::dvec3(e))) << shapeName(shape.shape);
+    EXPECT_NEAR(glm::length(m.centroid), 0.0, 1e-12);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        EXPECT_NEAR(m.inertia[a][b], lattice[a][b], 5e-3 * scale) << shapeName(shape.shape);
   }
 }
 
@@ -222,6 +294,103 @@ TEST(Bodies, BadInputNamesTheFieldAndTheAllowedRange) {
       std::string::npos);
   EXPECT_NE(message({{"type", "sphere"}, {"radius", 0.1}, {"colour", {1, 0, 0}}}).find("colour"),
             std::string::npos);
+}
+
+// A free body (no gravity, no fluid) turns by Euler's equations: its angular momentum is exact, its kinetic
+// energy of rotation conserved to the time stepping, and a box spun about its intermediate axis, with a small
+// perturbation, flips over and back (the tennis-racket instability: the component about that axis changes
+// sign), while spins about the largest and smallest axes stay put.
+TEST(BodyDynamics, FreeBodyKeepsItsAngularMomentumAndFlipsAboutItsIntermediateAxis) {
+  for (const int axis : {0, 1, 2}) {
+    glm::vec3 spin(0.05f);
+    spin[axis] = 6.0f;  // rad/s; half extents x 0.05 < y 0.1 < z 0.2, so y is the intermediate axis
+    BodySystem system;
+    system.load(
+        oneBody(
+            {{"type", "box"}, {"half_extents", {0.2, 0.1, 0.05}}, {"motion", "dynamic"}, {"density", 800.0}}),
+        0.06f);
+    Body& b = system.bodies()[0];
+    b.angularVelocity = spin;
+    BodyMotionSettings s;
+    s.gravity = glm::vec3(0.0f);
+    s.ambientDensity = 0.0;  // in vacuum: no added mass, no buoyancy
+    const UniformGrid<float> none;
+    const glm::vec3 L0 = system.inertia(0) * b.angularVelocity;
+    const double E0 = 0.5 * glm::dot(b.angularVelocity, L0);
+    double worstL = 0.0, worstE = 0.0;
+    bool flipped = false;
+    const glm::vec3 a0 = glm::mat3_cast(b.orientation)[axis];
+    for (int n = 0; n < 5000; ++n) {
+      system.advance(0.001, s, none);
+      const glm::vec3 L = system.inertia(0) * b.angularVelocity;
+      worstL = std::max(worstL, double(glm::length(L - L0) / glm::length(L0)));
+      worstE = std::max(worstE, std::abs(0.5 * glm::dot(b.angularVelocity, L) - E0) / E0);
+      // The body's own axis against its start: a flip turns it over.
+      flipped = flipped || glm::dot(glm::mat3_cast(b.orientation)[axis], a0) < 0.0f;
+    }
+    std::printf("free box spun about body axis %d: |dL|/|L0| %.2e, |dE|/E0 %.2e over 5 s, %s\n", axis, worstL,
+                worstE, flipped ? "flipped over" : "kept its axis");
+    EXPECT_LT(worstL, 1e-4);  // the round-off of float inertia and spin over 5000 steps
+    EXPECT_LT(worstE, 1e-3);  // measured 5e-5 (the midpoint rule's turn)
+    // Axes: 0 is the box's longest (x, smallest inertia), 2 its shortest (largest inertia).
+    EXPECT_EQ(flipped, axis == 1) << axis;
+    EXPECT_NEAR(glm::length(b.position), 0.0f, 1e-6f);  // it turns about its centroid
+  }
+}
+
+// A box released tilted over the ground plane, in vacuum: it lands on its lowest edge, the contact impulse
+// turns it, and it comes to rest flat on a face at the height of its half extent, never below the plane and
+// never gaining energy.
+TEST(BodyDynamics, TiltedBoxDroppedOnTheGroundComesToRestFlat) {
+  BodySystem system;
+  system.load(
+      readBodies(nlohmann::json::array({{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}},
+                                        {{"type", "box"},
+                                         {"half_extents", {0.15, 0.05, 0.1}},
+                                         {"position", {0.0, 0.3, 0.0}},
+                                         {"rotation", {0.0, 0.0, 25.0}},
+                                         {"motion", "dynamic"},
+                                         {"density", 500.0},
+                                         {"restitution", 0.3}}}),
+                 "test.json"),
+      0.04f);
+  BodyMotionSettings s;
+  s.ambientDensity = 0.0;  // in vacuum: no added mass, no buoyancy
+  const UniformGrid<float> none;
+  const Body& b = system.bodies()[0];
+  const float m = float(b.mass());
+  auto energy = [&] {
+    const glm::vec3 w = b.angularVelocity;
+    return 0.5 * m * glm::dot(b.velocity, b.velocity) + 0.5 * glm::dot(w, system.inertia(0) * w) +
+           m * 9.81 * b.position.y;
+  };
+  const double e0 = energy();
+  double gained = 0.0, previous = e0;
+  float lowest = 1.0f;
+  for (int n = 0; n < 4000; ++n) {
+    system.advance(0.001, s, none);
+    const double e = energy();
+    gained = std::max(gained, e - previous);
+    previous = e;
+    // The deepest of the box's eight corners.
+    for (int c = 0; c < 8; ++c) {
+      const glm::vec3 corner = b.geometry.size * glm::vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
+      lowest = std::min(lowest, b.toWorld(corner).y);
+    }
+  }
+  // Flat: one of the box's axes is vertical; the one that is must be its shortest (y, half extent 0.05).
+  const glm::mat3 r = glm::mat3_cast(b.orientation);
+  const float tilt = std::acos(std::min(1.0f, std::abs(r[1].y))) * 180.0f / 3.14159265f;
+  std::printf(
+      "tilted box after 4 s: height %.5f m (half extent 0.05), tilt %.3f deg, speed %.2e m/s, spin %.2e "
+      "rad/s, lowest corner %.2e m, largest energy gain in a step %.2e J (of %.3f J)\n",
+      b.position.y, tilt, glm::length(b.velocity), glm::length(b.angularVelocity), lowest, gained, e0);
+  EXPECT_LT(tilt, 0.1f);
+  EXPECT_NEAR(b.position.y, 0.05f, 1e-4f);
+  EXPECT_LT(glm::length(b.velocity), 0.02f);
+  EXPECT_LT(glm::length(b.angularVelocity), 0.2f);
+  EXPECT_GT(lowest, -1e-4f);
+  EXPECT_LT(gained, 1e-4 * e0);
 }
 
 }  // namespace

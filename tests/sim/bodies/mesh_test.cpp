@@ -15,6 +15,7 @@
 #include <utility>
 
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
@@ -265,6 +266,45 @@ TEST(Mesh, TheBodySystemLoadsAMeshBody) {
   EXPECT_GT(b.collocationCount(), 200u);
   for (const SurfaceSample& c : b.collocation) EXPECT_LT(std::abs(g.distance(c.position)), 2e-3f);
   for (const glm::vec3& q : b.sources) EXPECT_LT(g.distance(q), 0.0f);
+}
+
+// Mass properties from the triangles (divergence theorem) against the L-block's closed form: two boxes, the
+// vertical arm x in [-0.15, -0.03], y in [-0.15, 0.15] and the horizontal one x in [-0.03, 0.15], y in
+// [-0.15, -0.03], both 0.16 deep, combined by parallel axes about their common centroid.
+TEST(Mesh, LBlockMassPropertiesMatchItsTwoBoxes) {
+  const SceneBodies s = meshBody(std::string(EDDY_ASSET_DIR) + "/meshes/l-block.obj", "scene.json");
+  const ShapeGeometry::MassProperties m = s.bodies[0].geometry.massProperties();
+  struct Part {
+    glm::dvec3 lo, hi;
+  };
+  const Part parts[2] = {{{-0.15, -0.15, -0.08}, {-0.03, 0.15, 0.08}},
+                         {{-0.03, -0.15, -0.08}, {0.15, -0.03, 0.08}}};
+  double volume = 0.0;
+  glm::dvec3 centroid(0.0);
+  for (const Part& p : parts) {
+    const glm::dvec3 e = p.hi - p.lo;
+    volume += e.x * e.y * e.z;
+    centroid += e.x * e.y * e.z * 0.5 * (p.lo + p.hi);
+  }
+  centroid /= volume;
+  glm::dmat3 inertia(0.0);
+  for (const Part& p : parts) {
+    const glm::dvec3 e = p.hi - p.lo, d = 0.5 * (p.lo + p.hi) - centroid;
+    const double v = e.x * e.y * e.z;
+    glm::dmat3 own(0.0);
+    own[0][0] = v * (e.y * e.y + e.z * e.z) / 12.0;
+    own[1][1] = v * (e.x * e.x + e.z * e.z) / 12.0;
+    own[2][2] = v * (e.x * e.x + e.y * e.y) / 12.0;
+    inertia += own + v * (glm::dot(d, d) * glm::dmat3(1.0) - glm::outerProduct(d, d));
+  }
+  EXPECT_NEAR(m.volume, volume, 1e-9);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(m.centroid[a], centroid[a], 1e-7) << a;
+    for (int b = 0; b < 3; ++b) EXPECT_NEAR(m.inertia[a][b], inertia[a][b], 1e-9) << a << b;
+  }
+  std::printf("l-block: centroid (%.5f, %.5f, %.5f) m, inertia diag (%.4e, %.4e, %.4e), xy %.4e m^5\n",
+              m.centroid.x, m.centroid.y, m.centroid.z, m.inertia[0][0], m.inertia[1][1], m.inertia[2][2],
+              m.inertia[0][1]);
 }
 
 TEST(Mesh, LBlockIsNonConvexAndClosed) {
