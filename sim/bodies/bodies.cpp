@@ -112,7 +112,9 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix, MeshCa
                                 "static, kinematic)"));
     b.density = r.number("density", 1e-3, 1e5, std::nullopt, "kg/m^3");
     b.velocity = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");
+    b.angularVelocity = r.vec3("angular_velocity", -1e3, 1e3, glm::vec3(0.0f), "rad/s");
     b.restitution = float(r.number("restitution", 0.0, 1.0, 0.3));
+    b.friction = float(r.number("friction", 0.0, 10.0, 0.5));
   }
   return b;
 }

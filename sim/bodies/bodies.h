@@ -5,7 +5,8 @@
 //    "scale": 1, the shape's dimensions (below), "color": [..] (linear RGB),
 //    "motion": "static" | "kinematic" | "dynamic",
 //    kinematic: "velocity": [..] (m/s), "angular_velocity": [..] (rad/s), both constant;
-//    dynamic: "density" (kg/m^3), "velocity": [..] (its initial value), "restitution" (0..1, contact)}
+//    dynamic: "density" (kg/m^3), "velocity": [..] and "angular_velocity": [..] (rad/s; initial values),
+//    "restitution" (0..1) and "friction" (Coulomb's coefficient, 0..10) at contacts with the ground}
 // Dimensions: sphere "radius"; box "half_extents"; capsule and cylinder "radius" and "half_length" (along
 // the body's y); open_box and tank "half_extents" of the cavity and "thickness" of the walls; bowl "radius"
 // (inner) and "thickness"; mesh "file": a closed triangle mesh in Wavefront OBJ (sim/bodies/mesh.h), its
@@ -38,6 +39,7 @@ struct Body {
   glm::vec3 angularVelocity{0.0f};  // rad/s
   double density = 1000.0;          // kg/m^3 (dynamic bodies)
   float restitution = 0.3f;
+  float friction = 0.5f;  // Coulomb's coefficient against the ground plane
   glm::vec3 color{0.55f, 0.5f, 0.45f};
 
   glm::vec3 toLocal(const glm::vec3& x) const { return glm::conjugate(orientation) * (x - position); }

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 
 #include "engine/error.h"
 #include "engine/parallel.h"
@@ -593,7 +595,8 @@ void BodySystem::contact(double ambientDensity, float dt, float gravity) {
 // Gauss-Seidel with accumulated impulses (each point's total stays a push, never a pull): a point on the
 // plane that was approaching leaves at restitution times its approach speed (or rests, below the speed
 // gravity gives in a step), one a gap above it may approach no faster than closes the gap in the step.
-// That stops a face rocking on the plane as well as a corner's fall. No friction.
+// That stops a face rocking on the plane as well as a corner's fall. Coulomb friction rides in the same
+// sweeps: each point's tangential impulse stops its sliding within mu times its normal impulse.
 void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, float gravity) {
   Body& a = bodies_[i];
   const glm::vec3 n = plane_->normal;
@@ -614,6 +617,13 @@ void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, fl
   const glm::mat3 invM = glm::inverse(translational), invI = glm::inverse(inertia(i));
   const float resting = 2.0f * gravity * dt;
   std::vector<float> target(points.size()), k(points.size()), total(points.size(), 0.0f);
+  // Friction: at each point an impulse in the plane, within Coulomb's cone |f| <= mu j_n of that point's
+  // normal impulse, that stops its sliding; effective masses along two tangents.
+  glm::vec3 t1 = glm::cross(n, std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0));
+  t1 = glm::normalize(t1);
+  const glm::vec3 t2 = glm::cross(n, t1);
+  std::vector<glm::vec2> tangential(points.size(), glm::vec2(0.0f)), kt(points.size());
+  const float mu = a.friction;
   bool approaching = false;
   for (std::size_t p = 0; p < points.size(); ++p) {
     const glm::vec3 r = points[p] - c;
@@ -624,8 +634,10 @@ void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, fl
     approaching = approaching || vn < -gap / dt;
     target[p] = gap > 1e-6f ? -gap / dt : (vn < -resting ? -a.restitution * vn : 0.0f);
     k[p] = glm::dot(invM * n, n) + glm::dot(glm::cross(invI * glm::cross(r, n), r), n);
+    kt[p] = glm::vec2(glm::dot(invM * t1, t1) + glm::dot(glm::cross(invI * glm::cross(r, t1), r), t1),
+                      glm::dot(invM * t2, t2) + glm::dot(glm::cross(invI * glm::cross(r, t2), r), t2));
   }
-  if (!approaching) return;
+  if (!approaching) return;  // (a body sliding on the plane approaches it by gravity's step every step)
   for (int sweep = 0; sweep < 30; ++sweep) {
     float change = 0.0f;
     for (std::size_t p = 0; p < points.size(); ++p) {
@@ -637,6 +649,18 @@ void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, fl
       vc += dj * (invM * n);
       w += dj * (invI * glm::cross(r, n));
       change = std::max(change, std::abs(dj));
+      if (mu > 0.0f && total[p] > 0.0f) {
+        const glm::vec3 v = vc + glm::cross(w, r);
+        glm::vec2 f = tangential[p] - glm::vec2(glm::dot(v, t1), glm::dot(v, t2)) / kt[p];
+        const float limit = mu * total[p], size = glm::length(f);
+        if (size > limit) f *= limit / size;
+        const glm::vec2 df = f - tangential[p];
+        tangential[p] = f;
+        const glm::vec3 impulse = df.x * t1 + df.y * t2;
+        vc += invM * impulse;
+        w += invI * glm::cross(r, impulse);
+        change = std::max(change, glm::length(df));
+      }
     }
     if (change <= 1e-6f * (std::abs(total[0]) + 1e-12f)) break;
   }

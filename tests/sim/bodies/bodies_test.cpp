@@ -393,5 +393,43 @@ TEST(BodyDynamics, TiltedBoxDroppedOnTheGroundComesToRestFlat) {
   EXPECT_LT(gained, 1e-4 * e0);
 }
 
+// A box sliding on the ground in vacuum: Coulomb friction decelerates it at mu g, so it stops after
+// v^2 / (2 mu g) in v / (mu g), without leaving the ground or tipping over.
+TEST(BodyDynamics, BoxSlidingOnTheGroundStopsWhereCoulombFrictionSays) {
+  const double v0 = 2.0, mu = 0.4, g = 9.81;
+  BodySystem system;
+  system.load(
+      readBodies(nlohmann::json::array({{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}},
+                                        {{"type", "box"},
+                                         {"half_extents", {0.1, 0.05, 0.1}},
+                                         {"position", {0.0, 0.05, 0.0}},
+                                         {"motion", "dynamic"},
+                                         {"density", 500.0},
+                                         {"velocity", {v0, 0.0, 0.0}},
+                                         {"friction", mu}}}),
+                 "test.json"),
+      0.04f);
+  BodyMotionSettings s;
+  s.ambientDensity = 0.0;
+  const UniformGrid<float> none;
+  const Body& b = system.bodies()[0];
+  const double dt = 0.001;
+  double stopped = -1.0, highest = 0.0;
+  for (int n = 1; n <= 1000; ++n) {
+    system.advance(dt, s, none);
+    highest = std::max(highest, double(b.position.y) - 0.05);
+    if (stopped < 0.0 && std::abs(b.velocity.x) < 1e-3) stopped = n * dt;
+  }
+  const double distance = b.position.x, expected = v0 * v0 / (2.0 * mu * g), time = v0 / (mu * g);
+  std::printf(
+      "sliding box, mu %.1f: stopped after %.4f m in %.3f s (Coulomb: %.4f m in %.3f s), rose %.1e m, "
+      "tilt %.2e\n",
+      mu, distance, stopped, expected, time, highest, double(1.0f - glm::mat3_cast(b.orientation)[1].y));
+  EXPECT_NEAR(distance, expected, 0.02 * expected);
+  EXPECT_NEAR(stopped, time, 0.02 * time);
+  EXPECT_LT(highest, 1e-3);
+  EXPECT_LT(glm::length(b.velocity), 1e-3f);
+}
+
 }  // namespace
 }  // namespace eddy
