@@ -10,6 +10,7 @@
 #include <string>
 
 #include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/scene.h"
@@ -149,6 +150,15 @@ TEST(BodyScenes, FloatingBallRisesAndHeavyBallSettlesOnTheGround) {
   EXPECT_GT(light.position.y, lightY0 + 0.5f);
   EXPECT_NEAR(heavy.position.y, rest, 1e-4f);  // contact lifts the sphere's lowest point onto the ground
   EXPECT_LT(glm::length(heavy.velocity), 0.1f);
+  // The tilted block (half extents 0.1, 0.05, 0.07) sinks, lands on a corner and turns onto its largest face:
+  // its shortest axis vertical, its centre one half extent above the ground.
+  const Body& block = w.bodies().bodies()[2];
+  const float tilt = std::acos(std::min(1.0f, std::abs(glm::mat3_cast(block.orientation)[1].y))) * 57.2958f;
+  std::printf("floating-ball's block: height %.4f m (resting -0.4500), tilt %.3f deg, speed %.3f m/s\n",
+              block.position.y, tilt, glm::length(block.velocity));
+  EXPECT_NEAR(block.position.y, -0.45f, 1e-3f);
+  EXPECT_LT(tilt, 1.0f);
+  EXPECT_LT(glm::length(block.velocity), 0.05f);
 }
 
 TEST(BodyScenes, PouredFluidPoolsInTheBowl) {
