@@ -485,9 +485,12 @@ glm::vec3 BodySystem::buoyancy(std::size_t i, const BodyMotionSettings& s, const
     if (!density.empty() && glm::all(glm::greaterThanEqual(x, lo)) && glm::all(glm::lessThanEqual(x, hi)))
       rho += double(density.sample(x));
     mass += rho * bb.interiorWeight;
-    moment += rho * bb.interiorWeight * glm::dvec3(x - about);
+    moment += (rho - s.ambientDensity) * bb.interiorWeight * glm::dvec3(x - about);
   }
-  // Each interior point's share -rho w g acts at the point: the torque is (sum (x - c) rho w) x (-g).
+  // Each interior point's share -rho w g acts at the point: the torque is (sum (x - about) rho w) x (-g).
+  // The ambient part acts at the solid's centroid exactly and is taken there; only the density excess is
+  // summed point by point (the interior lattice's own centroid is off the solid's by up to a spacing).
+  moment += s.ambientDensity * massProperties_[i].volume * glm::dvec3(centroid(i) - about);
   if (torque) *torque = glm::vec3(glm::cross(moment, -glm::dvec3(s.gravity)));
   return -float(mass) * s.gravity;
 }
@@ -549,54 +552,100 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
   refresh();
 }
 
-void BodySystem::contact(double ambientDensity, float dt, float gravity) {
-  const float h = 0.25f * spacing_;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) {
-    Body& a = bodies_[i];
-    if (a.motion != BodyMotion::Dynamic) continue;
-    if (plane_) contactPlane(i, ambientDensity, dt, gravity);
-    // Against the other bodies: surface points of `a` inside body `o` push `a` out along o's normal.
-    for (std::size_t j = 0; j < bodies_.size(); ++j) {
-      if (j == i) continue;
-      const Body& o = bodies_[j];
-      if (glm::length(a.position - o.position) >
-          glm::length(a.geometry.bounds()) + glm::length(o.geometry.bounds()))
-        continue;
-      float deepest = 0.0f;
-      glm::vec3 n(0.0f);
-      for (const SurfaceSample& s : boundaries_[i].collocation) {
-        const glm::vec3 x = a.toWorld(s.position);
-        const float d = o.distance(x);
-        if (d < deepest) {
-          deepest = d;
-          n = o.normal(x, h);
-        }
-      }
-      if (deepest < 0.0f) {
-        const bool bothFree = o.motion == BodyMotion::Dynamic;
-        const glm::vec3 rel = a.velocity - o.velocity;
-        const float vn = glm::dot(rel, n);
-        if (bothFree) {
-          const float ma = float(a.mass()), mo = float(o.mass());
-          a.position -= deepest * (mo / (ma + mo)) * n;
-          if (vn < 0.0f) a.velocity -= (1.0f + a.restitution) * vn * (mo / (ma + mo)) * n;
-        } else {
-          a.position -= deepest * n;
-          if (vn < 0.0f) a.velocity -= (1.0f + a.restitution) * vn * n;
-        }
+// The state a contact solve changes: a body's centroid velocity and spin, and the inverses of its
+// translational mass (with the fluid's added mass) and of its inertia about the centroid. An immovable
+// partner (the plane, a static or kinematic body) has zero inverses and keeps its velocities.
+struct BodySystem::ContactBody {
+  glm::vec3 c{0.0f}, vc{0.0f}, w{0.0f};
+  glm::mat3 invM{0.0f}, invI{0.0f};
+  glm::vec3 velocity(const glm::vec3& x) const { return vc + glm::cross(w, x - c); }
+  void apply(const glm::vec3& impulse, const glm::vec3& x) {
+    vc += invM * impulse;
+    w += invI * glm::cross(x - c, impulse);
+  }
+  float mass(const glm::vec3& x, const glm::vec3& d) const {  // d . (M^-1 d + I^-1 (r x d) x r)
+    const glm::vec3 r = x - c;
+    return glm::dot(invM * d, d) + glm::dot(glm::cross(invI * glm::cross(r, d), r), d);
+  }
+};
+
+BodySystem::ContactBody BodySystem::contactBody(std::size_t i, double ambientDensity) const {
+  const Body& b = bodies_[i];
+  ContactBody s;
+  s.c = centroid(i);
+  s.vc = b.velocity + glm::cross(b.angularVelocity, s.c - b.position);
+  s.w = b.angularVelocity;
+  if (b.motion == BodyMotion::Dynamic) {
+    s.invM = glm::inverse(glm::mat3(float(b.mass())) + addedMass(i, ambientDensity));
+    s.invI = glm::inverse(inertia(i));
+  }
+  return s;
+}
+
+void BodySystem::storeContactBody(std::size_t i, const ContactBody& s) {
+  Body& b = bodies_[i];
+  if (b.motion != BodyMotion::Dynamic) return;
+  b.angularVelocity = s.w;
+  b.velocity = s.vc - glm::cross(s.w, s.c - b.position);
+}
+
+// Normal impulses at the contact points, solved together by projected Gauss-Seidel with accumulated impulses
+// (each point's total stays a push, never a pull; Catto's sequential impulses): a point touching (no gap)
+// that was approaching leaves at restitution times its approach speed, or rests below `resting`; one a gap
+// apart may approach no faster than closes the gap within dt (a speculative contact). Coulomb friction rides
+// in the same sweeps: each point's tangential impulse stops its sliding within mu times its normal impulse.
+// Point p pushes `a` along normal[p] and `b` the other way.
+void BodySystem::solveContacts(ContactBody& a, ContactBody& b, const std::vector<ContactPoint>& points,
+                               float dt, float resting, float restitution, float mu) {
+  const std::size_t n = points.size();
+  std::vector<float> target(n), k(n), total(n, 0.0f);
+  std::vector<glm::vec3> t1(n), t2(n);
+  std::vector<glm::vec2> tangential(n, glm::vec2(0.0f)), kt(n);
+  bool approaching = false;
+  for (std::size_t p = 0; p < n; ++p) {
+    const ContactPoint& q = points[p];
+    const float vn = glm::dot(a.velocity(q.x) - b.velocity(q.x), q.normal);
+    approaching = approaching || vn < -q.gap / dt;
+    target[p] = q.gap > 1e-6f ? -q.gap / dt : (vn < -resting ? -restitution * vn : 0.0f);
+    k[p] = a.mass(q.x, q.normal) + b.mass(q.x, q.normal);
+    t1[p] = glm::normalize(
+        glm::cross(q.normal, std::abs(q.normal.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
+    t2[p] = glm::cross(q.normal, t1[p]);
+    kt[p] = glm::vec2(a.mass(q.x, t1[p]) + b.mass(q.x, t1[p]), a.mass(q.x, t2[p]) + b.mass(q.x, t2[p]));
+  }
+  if (!approaching) return;  // (a body resting or sliding on another approaches it by gravity's step)
+  for (int sweep = 0; sweep < 30; ++sweep) {
+    float change = 0.0f, largest = 0.0f;
+    for (std::size_t p = 0; p < n; ++p) {
+      const ContactPoint& q = points[p];
+      const float vn = glm::dot(a.velocity(q.x) - b.velocity(q.x), q.normal);
+      const float next = std::max(0.0f, total[p] + (target[p] - vn) / k[p]);
+      const float dj = next - total[p];
+      total[p] = next;
+      a.apply(dj * q.normal, q.x);
+      b.apply(-dj * q.normal, q.x);
+      change = std::max(change, std::abs(dj));
+      largest = std::max(largest, next);
+      if (mu > 0.0f && next > 0.0f) {
+        const glm::vec3 v = a.velocity(q.x) - b.velocity(q.x);
+        glm::vec2 f = tangential[p] - glm::vec2(glm::dot(v, t1[p]), glm::dot(v, t2[p])) / kt[p];
+        const float limit = mu * next, size = glm::length(f);
+        if (size > limit) f *= limit / size;
+        const glm::vec2 df = f - tangential[p];
+        tangential[p] = f;
+        const glm::vec3 impulse = df.x * t1[p] + df.y * t2[p];
+        a.apply(impulse, q.x);
+        b.apply(-impulse, q.x);
+        change = std::max(change, glm::length(df));
       }
     }
+    if (change <= 1e-6f * (largest + 1e-12f)) break;
   }
 }
 
 // Body i against the plane: lifted so that its deepest point (its support point along the plane's downward
-// normal, exact for the primitives) lies on it; then normal impulses at the contact points, the support point
-// and the collocation points within a quarter spacing of the plane, solved together by projected
-// Gauss-Seidel with accumulated impulses (each point's total stays a push, never a pull): a point on the
-// plane that was approaching leaves at restitution times its approach speed (or rests, below the speed
-// gravity gives in a step), one a gap above it may approach no faster than closes the gap in the step.
-// That stops a face rocking on the plane as well as a corner's fall. Coulomb friction rides in the same
-// sweeps: each point's tangential impulse stops its sliding within mu times its normal impulse.
+// normal, exact for the primitives) lies on it; the contact points are that point and the collocation points
+// within a quarter spacing of the plane.
 void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, float gravity) {
   Body& a = bodies_[i];
   const glm::vec3 n = plane_->normal;
@@ -605,67 +654,63 @@ void BodySystem::contactPlane(std::size_t i, double ambientDensity, float dt, fl
   if (!(deepest < 0.0f)) return;
   a.position -= deepest * n;
   const float band = 0.25f * boundaries_[i].spacing;
-  std::vector<glm::vec3> points{a.toWorld(a.geometry.supportPoint(down))};
+  std::vector<ContactPoint> points{{a.toWorld(a.geometry.supportPoint(down)), n, 0.0f}};
   for (const SurfaceSample& s : boundaries_[i].collocation) {
     const glm::vec3 x = a.toWorld(s.position);
-    if (plane_->distance(x) < band) points.push_back(x);
+    const float gap = plane_->distance(x);
+    if (gap < band) points.push_back({x, n, std::max(0.0f, gap)});
   }
-  const glm::vec3 c = centroid(i);
-  glm::vec3 vc = a.velocity + glm::cross(a.angularVelocity, c - a.position);  // the centroid's
-  glm::vec3 w = a.angularVelocity;
-  const glm::mat3 translational = glm::mat3(float(a.mass())) + addedMass(i, ambientDensity);
-  const glm::mat3 invM = glm::inverse(translational), invI = glm::inverse(inertia(i));
-  const float resting = 2.0f * gravity * dt;
-  std::vector<float> target(points.size()), k(points.size()), total(points.size(), 0.0f);
-  // Friction: at each point an impulse in the plane, within Coulomb's cone |f| <= mu j_n of that point's
-  // normal impulse, that stops its sliding; effective masses along two tangents.
-  glm::vec3 t1 = glm::cross(n, std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0));
-  t1 = glm::normalize(t1);
-  const glm::vec3 t2 = glm::cross(n, t1);
-  std::vector<glm::vec2> tangential(points.size(), glm::vec2(0.0f)), kt(points.size());
-  const float mu = a.friction;
-  bool approaching = false;
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    const glm::vec3 r = points[p] - c;
-    const float vn = glm::dot(vc + glm::cross(w, r), n);
-    // A point a gap above the plane may close it within the step (a speculative contact); one on it
-    // rebounds with the restitution, or rests.
-    const float gap = std::max(0.0f, plane_->distance(points[p]));
-    approaching = approaching || vn < -gap / dt;
-    target[p] = gap > 1e-6f ? -gap / dt : (vn < -resting ? -a.restitution * vn : 0.0f);
-    k[p] = glm::dot(invM * n, n) + glm::dot(glm::cross(invI * glm::cross(r, n), r), n);
-    kt[p] = glm::vec2(glm::dot(invM * t1, t1) + glm::dot(glm::cross(invI * glm::cross(r, t1), r), t1),
-                      glm::dot(invM * t2, t2) + glm::dot(glm::cross(invI * glm::cross(r, t2), r), t2));
-  }
-  if (!approaching) return;  // (a body sliding on the plane approaches it by gravity's step every step)
-  for (int sweep = 0; sweep < 30; ++sweep) {
-    float change = 0.0f;
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      const glm::vec3 r = points[p] - c;
-      const float vn = glm::dot(vc + glm::cross(w, r), n);
-      const float next = std::max(0.0f, total[p] + (target[p] - vn) / k[p]);
-      const float dj = next - total[p];
-      total[p] = next;
-      vc += dj * (invM * n);
-      w += dj * (invI * glm::cross(r, n));
-      change = std::max(change, std::abs(dj));
-      if (mu > 0.0f && total[p] > 0.0f) {
-        const glm::vec3 v = vc + glm::cross(w, r);
-        glm::vec2 f = tangential[p] - glm::vec2(glm::dot(v, t1), glm::dot(v, t2)) / kt[p];
-        const float limit = mu * total[p], size = glm::length(f);
-        if (size > limit) f *= limit / size;
-        const glm::vec2 df = f - tangential[p];
-        tangential[p] = f;
-        const glm::vec3 impulse = df.x * t1 + df.y * t2;
-        vc += invM * impulse;
-        w += invI * glm::cross(r, impulse);
-        change = std::max(change, glm::length(df));
+  ContactBody body = contactBody(i, ambientDensity), ground;
+  solveContacts(body, ground, points, dt, 2.0f * gravity * dt, a.restitution, a.friction);
+  storeContactBody(i, body);
+}
+
+void BodySystem::contact(double ambientDensity, float dt, float gravity) {
+  const float h = 0.25f * spacing_;
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    Body& a = bodies_[i];
+    if (a.motion != BodyMotion::Dynamic) continue;
+    if (plane_) contactPlane(i, ambientDensity, dt, gravity);
+    // Against the other bodies: a's surface points inside body o push a out along o's normal there (shared
+    // by mass when o is dynamic too); then impulses at a's surface points within a quarter spacing of o,
+    // with o's normals, turn and stop both as against the plane.
+    for (std::size_t j = 0; j < bodies_.size(); ++j) {
+      if (j == i) continue;
+      Body& o = bodies_[j];
+      if (glm::length(a.position - o.position) >
+          glm::length(a.geometry.bounds()) + glm::length(o.geometry.bounds()))
+        continue;
+      const float band = 0.25f * boundaries_[i].spacing;
+      float deepest = 0.0f;
+      glm::vec3 n(0.0f);
+      std::vector<ContactPoint> points;
+      for (const SurfaceSample& s : boundaries_[i].collocation) {
+        const glm::vec3 x = a.toWorld(s.position);
+        const float d = o.distance(x);
+        if (d < band) points.push_back({x, o.normal(x, h), d});
+        if (d < deepest) {
+          deepest = d;
+          n = points.back().normal;
+        }
       }
+      if (!(deepest < 0.0f)) continue;
+      const bool bothFree = o.motion == BodyMotion::Dynamic;
+      const float ma = float(a.mass()), mo = float(o.mass());
+      const float share = bothFree ? mo / (ma + mo) : 1.0f;
+      const glm::vec3 shift = -deepest * n;
+      a.position += share * shift;
+      if (bothFree) o.position -= (1.0f - share) * shift;
+      for (ContactPoint& q : points) {
+        q.x += share * shift;
+        q.gap = std::max(0.0f, q.gap - deepest);
+      }
+      ContactBody self = contactBody(i, ambientDensity), other = contactBody(j, ambientDensity);
+      solveContacts(self, other, points, dt, 2.0f * gravity * dt, a.restitution,
+                    std::sqrt(a.friction * o.friction));
+      storeContactBody(i, self);
+      storeContactBody(j, other);
     }
-    if (change <= 1e-6f * (std::abs(total[0]) + 1e-12f)) break;
   }
-  a.angularVelocity = w;
-  a.velocity = vc - glm::cross(w, c - a.position);
 }
 
 std::size_t BodySystem::pushOut(std::span<glm::vec3> points, float scale,

@@ -124,6 +124,15 @@ class BodySystem {
   void contact(double ambientDensity, float dt, float gravity);  // non-penetration with restitution: dynamic
                                                                  // bodies against the plane and other bodies
   void contactPlane(std::size_t i, double ambientDensity, float dt, float gravity);
+  struct ContactPoint {
+    glm::vec3 x{0.0f}, normal{0.0f};  // world; the normal pushes the body away from its partner
+    float gap = 0.0f;                 // m, >= 0
+  };
+  struct ContactBody;
+  ContactBody contactBody(std::size_t i, double ambientDensity) const;
+  void storeContactBody(std::size_t i, const ContactBody& s);
+  static void solveContacts(ContactBody& a, ContactBody& b, const std::vector<ContactPoint>& points, float dt,
+                            float resting, float restitution, float mu);
   std::optional<Plane> plane_;
   std::vector<Body> bodies_;
   std::vector<BodyBoundary> boundaries_;

@@ -431,5 +431,48 @@ TEST(BodyDynamics, BoxSlidingOnTheGroundStopsWhereCoulombFrictionSays) {
   EXPECT_LT(glm::length(b.velocity), 1e-3f);
 }
 
+// The same against another body: a box dropped tilted onto a static box (a table top 0.2 m high, in vacuum,
+// no plane) lands on an edge, turns, and rests flat on the top at its half extent above it.
+TEST(BodyDynamics, TiltedBoxDroppedOnAStaticBoxComesToRestFlatOnIt) {
+  BodySystem system;
+  system.load(readBodies(nlohmann::json::array({{{"type", "box"},
+                                                 {"name", "table"},
+                                                 {"half_extents", {0.5, 0.1, 0.5}},
+                                                 {"position", {0.0, 0.1, 0.0}}},
+                                                {{"type", "box"},
+                                                 {"half_extents", {0.15, 0.05, 0.1}},
+                                                 {"position", {0.0, 0.45, 0.0}},
+                                                 {"rotation", {0.0, 0.0, 25.0}},
+                                                 {"motion", "dynamic"},
+                                                 {"density", 500.0},
+                                                 {"restitution", 0.3}}}),
+                         "test.json"),
+              0.04f);
+  BodyMotionSettings s;
+  s.ambientDensity = 0.0;
+  const UniformGrid<float> none;
+  const Body& b = system.bodies()[1];
+  float lowest = 1.0f;
+  for (int n = 0; n < 4000; ++n) {
+    system.advance(0.001, s, none);
+    for (int c = 0; c < 8; ++c) {
+      const glm::vec3 corner = b.geometry.size * glm::vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
+      lowest = std::min(lowest, b.toWorld(corner).y);
+    }
+  }
+  const float tilt = std::acos(std::min(1.0f, std::abs(glm::mat3_cast(b.orientation)[1].y))) * 57.2958f;
+  std::printf(
+      "box on a table after 4 s: height %.5f m (resting 0.25), tilt %.3f deg, speed %.2e m/s, spin "
+      "%.2e rad/s, lowest corner %.4f m (table top 0.2)\n",
+      b.position.y, tilt, glm::length(b.velocity), glm::length(b.angularVelocity), lowest);
+  EXPECT_LT(tilt, 1.0f);
+  EXPECT_NEAR(b.position.y, 0.25f, 3e-3f);  // the collocation points stand for the surface: within a few mm
+  EXPECT_LT(glm::length(b.velocity), 0.02f);
+  EXPECT_LT(glm::length(b.angularVelocity), 0.1f);
+  // Against a body the collocation points (0.04 m apart) stand for the surface: at the impact a corner
+  // between them dips into the table by a few millimetres (measured 4.9 mm).
+  EXPECT_GT(lowest, 0.2f - 1e-2f);
+}
+
 }  // namespace
 }  // namespace eddy
