@@ -14,8 +14,7 @@ const ParameterBindings<WallSettings>& WallsStage::bindings() {
           .real("walls.panel_spacing", &S::panelSpacing, 0.0, 10.0, "m",
                 "Spacing of the no-through collocation points on the bodies' surfaces; 0 takes the vortons' "
                 "median core radius (coarsened for a body that would need more than 3000 points). Read when "
-                "the "
-                "scene loads.");
+                "the scene loads.");
   return b;
 }
 

@@ -124,15 +124,7 @@ class CellList {
       for (std::uint32_t s = 0; s < sortedPos_.size(); ++s) visit(s);
       return;
     }
-    forEachRow(p, cutoff, [&](int x0, int x1, int y, int z) {
-      if (!hashed_) {  // a row of dense cells is one contiguous run of slots
-        const std::size_t row = denseIndex(glm::ivec3(0, y - lo_.y, z - lo_.z));
-        const std::uint32_t s1 = cellStart_[row + std::size_t(x1 - lo_.x) + 1];
-        for (std::uint32_t s = cellStart_[row + std::size_t(x0 - lo_.x)]; s < s1; ++s) visit(s);
-      } else {
-        for (int x = x0; x <= x1; ++x) forEachInCell(glm::ivec3(x, y, z), visit);
-      }
-    });
+    forEachRow(p, cutoff, [&](int x0, int x1, int y, int z) { forEachInRow(x0, x1, y, z, visit); });
   }
 
   // f(j, r2) with j the point's index in the built x.
