@@ -296,13 +296,50 @@ TEST(Bodies, BadInputNamesTheFieldAndTheAllowedRange) {
             std::string::npos);
 }
 
+// Dynamics in vacuum (no added mass, no buoyancy, no density field), under gravity unless `gravity` is off.
+BodyMotionSettings vacuum(bool gravity = true) {
+  BodyMotionSettings s;
+  if (!gravity) s.gravity = glm::vec3(0.0f);
+  s.ambientDensity = 0.0;
+  return s;
+}
+
+// The dropped box of the contact tests: 0.3 x 0.1 x 0.2 m, 500 kg/m^3, tilted 25 degrees about z, released
+// with its centre at height y.
+nlohmann::json tiltedBox(double y) {
+  return {{"type", "box"},
+          {"half_extents", {0.15, 0.05, 0.1}},
+          {"position", {0.0, y, 0.0}},
+          {"rotation", {0.0, 0.0, 25.0}},
+          {"motion", "dynamic"},
+          {"density", 500.0},
+          {"restitution", 0.3}};
+}
+
+// The height of a box body's lowest corner (m).
+float lowestCorner(const Body& b) {
+  float lowest = INFINITY;
+  for (int c = 0; c < 8; ++c) {
+    const glm::vec3 corner = b.geometry.size * glm::vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
+    lowest = std::min(lowest, b.toWorld(corner).y);
+  }
+  return lowest;
+}
+
+// Degrees between a body's own y axis and the vertical.
+float tiltOf(const Body& b) {
+  return std::acos(std::min(1.0f, std::abs(glm::mat3_cast(b.orientation)[1].y))) * 57.29578f;
+}
+
 // A free body (no gravity, no fluid) turns by Euler's equations: its angular momentum is exact, its kinetic
 // energy of rotation conserved to the time stepping, and a box spun about its intermediate axis, with a small
 // perturbation, flips over and back (the tennis-racket instability: the component about that axis changes
 // sign), while spins about the largest and smallest axes stay put.
 TEST(BodyDynamics, FreeBodyKeepsItsAngularMomentumAndFlipsAboutItsIntermediateAxis) {
   for (const int axis : {0, 1, 2}) {
-    glm::vec3 spin(0.05f);
+    // A perturbation across the spin axis. About y it must not lie along the linearized motion's stable
+    // direction (x = z here, where it would decay to round-off and the flip would hang on rounding).
+    glm::vec3 spin(0.05f, 0.03f, 0.0f);
     spin[axis] = 6.0f;  // rad/s; half extents x 0.05 < y 0.1 < z 0.2, so y is the intermediate axis
     BodySystem system;
     system.load(
@@ -311,9 +348,7 @@ TEST(BodyDynamics, FreeBodyKeepsItsAngularMomentumAndFlipsAboutItsIntermediateAx
         0.06f);
     Body& b = system.bodies()[0];
     b.angularVelocity = spin;
-    BodyMotionSettings s;
-    s.gravity = glm::vec3(0.0f);
-    s.ambientDensity = 0.0;  // in vacuum: no added mass, no buoyancy
+    const BodyMotionSettings s = vacuum(false);
     const UniformGrid<float> none;
     const glm::vec3 L0 = system.inertia(0) * b.angularVelocity;
     const double E0 = 0.5 * glm::dot(b.angularVelocity, L0);
@@ -330,8 +365,8 @@ TEST(BodyDynamics, FreeBodyKeepsItsAngularMomentumAndFlipsAboutItsIntermediateAx
     }
     std::printf("free box spun about body axis %d: |dL|/|L0| %.2e, |dE|/E0 %.2e over 5 s, %s\n", axis, worstL,
                 worstE, flipped ? "flipped over" : "kept its axis");
-    EXPECT_LT(worstL, 1e-4);  // the round-off of float inertia and spin over 5000 steps
-    EXPECT_LT(worstE, 1e-3);  // measured 5e-5 (the midpoint rule's turn)
+    EXPECT_LT(worstL, 3e-5);  // measured 8e-6: the float spin's rounding over 5000 steps
+    EXPECT_LT(worstE, 1e-4);  // measured 1.6e-5 (the midpoint rule's turn)
     // Axes: 0 is the box's longest (x, smallest inertia), 2 its shortest (largest inertia).
     EXPECT_EQ(flipped, axis == 1) << axis;
     EXPECT_NEAR(glm::length(b.position), 0.0f, 1e-6f);  // it turns about its centroid
@@ -344,18 +379,11 @@ TEST(BodyDynamics, FreeBodyKeepsItsAngularMomentumAndFlipsAboutItsIntermediateAx
 TEST(BodyDynamics, TiltedBoxDroppedOnTheGroundComesToRestFlat) {
   BodySystem system;
   system.load(
-      readBodies(nlohmann::json::array({{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}},
-                                        {{"type", "box"},
-                                         {"half_extents", {0.15, 0.05, 0.1}},
-                                         {"position", {0.0, 0.3, 0.0}},
-                                         {"rotation", {0.0, 0.0, 25.0}},
-                                         {"motion", "dynamic"},
-                                         {"density", 500.0},
-                                         {"restitution", 0.3}}}),
+      readBodies(nlohmann::json::array(
+                     {{{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}}, tiltedBox(0.3)}),
                  "test.json"),
       0.04f);
-  BodyMotionSettings s;
-  s.ambientDensity = 0.0;  // in vacuum: no added mass, no buoyancy
+  const BodyMotionSettings s = vacuum();
   const UniformGrid<float> none;
   const Body& b = system.bodies()[0];
   const float m = float(b.mass());
@@ -372,15 +400,10 @@ TEST(BodyDynamics, TiltedBoxDroppedOnTheGroundComesToRestFlat) {
     const double e = energy();
     gained = std::max(gained, e - previous);
     previous = e;
-    // The deepest of the box's eight corners.
-    for (int c = 0; c < 8; ++c) {
-      const glm::vec3 corner = b.geometry.size * glm::vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
-      lowest = std::min(lowest, b.toWorld(corner).y);
-    }
+    lowest = std::min(lowest, lowestCorner(b));
   }
   // Flat: one of the box's axes is vertical; the one that is must be its shortest (y, half extent 0.05).
-  const glm::mat3 r = glm::mat3_cast(b.orientation);
-  const float tilt = std::acos(std::min(1.0f, std::abs(r[1].y))) * 180.0f / 3.14159265f;
+  const float tilt = tiltOf(b);
   std::printf(
       "tilted box after 4 s: height %.5f m (half extent 0.05), tilt %.3f deg, speed %.2e m/s, spin %.2e "
       "rad/s, lowest corner %.2e m, largest energy gain in a step %.2e J (of %.3f J)\n",
@@ -409,8 +432,7 @@ TEST(BodyDynamics, BoxSlidingOnTheGroundStopsWhereCoulombFrictionSays) {
                                          {"friction", mu}}}),
                  "test.json"),
       0.04f);
-  BodyMotionSettings s;
-  s.ambientDensity = 0.0;
+  const BodyMotionSettings s = vacuum();
   const UniformGrid<float> none;
   const Body& b = system.bodies()[0];
   const double dt = 0.001;
@@ -439,28 +461,18 @@ TEST(BodyDynamics, TiltedBoxDroppedOnAStaticBoxComesToRestFlatOnIt) {
                                                  {"name", "table"},
                                                  {"half_extents", {0.5, 0.1, 0.5}},
                                                  {"position", {0.0, 0.1, 0.0}}},
-                                                {{"type", "box"},
-                                                 {"half_extents", {0.15, 0.05, 0.1}},
-                                                 {"position", {0.0, 0.45, 0.0}},
-                                                 {"rotation", {0.0, 0.0, 25.0}},
-                                                 {"motion", "dynamic"},
-                                                 {"density", 500.0},
-                                                 {"restitution", 0.3}}}),
+                                                tiltedBox(0.45)}),
                          "test.json"),
               0.04f);
-  BodyMotionSettings s;
-  s.ambientDensity = 0.0;
+  const BodyMotionSettings s = vacuum();
   const UniformGrid<float> none;
   const Body& b = system.bodies()[1];
   float lowest = 1.0f;
   for (int n = 0; n < 4000; ++n) {
     system.advance(0.001, s, none);
-    for (int c = 0; c < 8; ++c) {
-      const glm::vec3 corner = b.geometry.size * glm::vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
-      lowest = std::min(lowest, b.toWorld(corner).y);
-    }
+    lowest = std::min(lowest, lowestCorner(b));
   }
-  const float tilt = std::acos(std::min(1.0f, std::abs(glm::mat3_cast(b.orientation)[1].y))) * 57.2958f;
+  const float tilt = tiltOf(b);
   std::printf(
       "box on a table after 4 s: height %.5f m (resting 0.25), tilt %.3f deg, speed %.2e m/s, spin "
       "%.2e rad/s, lowest corner %.4f m (table top 0.2)\n",
