@@ -5,7 +5,8 @@
 //    "scale": 1, the shape's dimensions (below), "color": [..] (linear RGB),
 //    "motion": "static" | "kinematic" | "dynamic",
 //    kinematic: "velocity": [..] (m/s), "angular_velocity": [..] (rad/s), both constant;
-//    dynamic: "density" (kg/m^3), "velocity": [..] and "angular_velocity": [..] (rad/s; initial values),
+//    dynamic: "density" (kg/m^3), "velocity": [..] (its centroid's) and "angular_velocity": [..] (rad/s;
+//    initial values),
 //    "restitution" (0..1) and "friction" (Coulomb's coefficient, 0..10) at contacts with the ground}
 // Dimensions: sphere "radius"; box "half_extents"; capsule and cylinder "radius" and "half_length" (along
 // the body's y); open_box and tank "half_extents" of the cavity and "thickness" of the walls; bowl "radius"

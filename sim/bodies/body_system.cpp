@@ -228,7 +228,14 @@ void BodySystem::load(SceneBodies scene, float spacing, std::size_t maxPoints) {
   bodies_ = std::move(scene.bodies);
   boundaries_.assign(bodies_.size(), {});
   massProperties_.clear();
-  for (const Body& body : bodies_) massProperties_.push_back(body.geometry.massProperties());
+  for (Body& body : bodies_) {
+    massProperties_.push_back(body.geometry.massProperties());
+    // A dynamic body's scene velocity is its centroid's (the same as its origin's but for a spinning mesh
+    // whose centroid is off its origin); Body::velocity is the origin's.
+    if (body.motion == BodyMotion::Dynamic)
+      body.velocity -=
+          glm::cross(body.angularVelocity, body.orientation * glm::vec3(massProperties_.back().centroid));
+  }
   spacing_ = spacing;
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     const Body& body = bodies_[b];
@@ -537,12 +544,17 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
     vc += h * (glm::inverse(translational) * force);
     // dL/dt = torque for L = I w (world frame); w follows from L and the turned inertia tensor. The turn is
     // the midpoint rule's (by the spin at the half-turned orientation), second order in h.
+    // In double: the stored float spin is then the step's only rounding of L.
+    const glm::dmat3 bodyInertia = b.density * massProperties_[i].inertia;
+    const auto worldInertia = [&](const glm::quat& q) {
+      const glm::dmat3 r(glm::mat3_cast(q));
+      return r * bodyInertia * glm::transpose(r);
+    };
     const glm::quat q0 = b.orientation;
-    const glm::vec3 L = inertia(i) * b.angularVelocity + h * torque;
-    b.orientation = rotate(q0, glm::inverse(inertia(i)) * L, 0.5f * h);
-    const glm::vec3 wHalf = glm::inverse(inertia(i)) * L;
-    b.orientation = rotate(q0, wHalf, h);
-    b.angularVelocity = glm::inverse(inertia(i)) * L;
+    const glm::dvec3 L = worldInertia(q0) * glm::dvec3(b.angularVelocity) + double(h) * glm::dvec3(torque);
+    const auto spin = [&](const glm::quat& q) { return glm::vec3(glm::inverse(worldInertia(q)) * L); };
+    b.orientation = rotate(q0, spin(rotate(q0, spin(q0), 0.5f * h)), h);
+    b.angularVelocity = spin(b.orientation);
     c += h * vc;
     const glm::vec3 arm1 = b.orientation * localCentroid;
     b.position = c - arm1;
@@ -563,7 +575,8 @@ struct BodySystem::ContactBody {
     vc += invM * impulse;
     w += invI * glm::cross(x - c, impulse);
   }
-  float mass(const glm::vec3& x, const glm::vec3& d) const {  // d . (M^-1 d + I^-1 (r x d) x r)
+  // The inverse effective mass along d at x: d . (M^-1 d + I^-1 (r x d) x r).
+  float inverseMass(const glm::vec3& x, const glm::vec3& d) const {
     const glm::vec3 r = x - c;
     return glm::dot(invM * d, d) + glm::dot(glm::cross(invI * glm::cross(r, d), r), d);
   }
@@ -607,11 +620,12 @@ void BodySystem::solveContacts(ContactBody& a, ContactBody& b, const std::vector
     const float vn = glm::dot(a.velocity(q.x) - b.velocity(q.x), q.normal);
     approaching = approaching || vn < -q.gap / dt;
     target[p] = q.gap > 1e-6f ? -q.gap / dt : (vn < -resting ? -restitution * vn : 0.0f);
-    k[p] = a.mass(q.x, q.normal) + b.mass(q.x, q.normal);
+    k[p] = a.inverseMass(q.x, q.normal) + b.inverseMass(q.x, q.normal);
     t1[p] = glm::normalize(
         glm::cross(q.normal, std::abs(q.normal.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
     t2[p] = glm::cross(q.normal, t1[p]);
-    kt[p] = glm::vec2(a.mass(q.x, t1[p]) + b.mass(q.x, t1[p]), a.mass(q.x, t2[p]) + b.mass(q.x, t2[p]));
+    kt[p] = glm::vec2(a.inverseMass(q.x, t1[p]) + b.inverseMass(q.x, t1[p]),
+                      a.inverseMass(q.x, t2[p]) + b.inverseMass(q.x, t2[p]));
   }
   if (!approaching) return;  // (a body resting or sliding on another approaches it by gravity's step)
   for (int sweep = 0; sweep < 30; ++sweep) {

@@ -307,6 +307,41 @@ TEST(Mesh, LBlockMassPropertiesMatchItsTwoBoxes) {
               m.inertia[0][1]);
 }
 
+// A spinning L-block in vacuum turns about its centroid, which is off its origin: the centroid stays put
+// while the origin circles it, and the angular momentum is kept.
+TEST(Mesh, SpinningLBlockTurnsAboutItsCentroid) {
+  BodySystem system;
+  system.load(
+      readBodies(nlohmann::json::array({{{"type", "mesh"},
+                                         {"file", std::string(EDDY_ASSET_DIR) + "/meshes/l-block.obj"},
+                                         {"motion", "dynamic"},
+                                         {"density", 700.0},
+                                         {"angular_velocity", {0.5, 0.2, 4.0}}}}),
+                 "scene.json"),
+      0.04f);
+  BodyMotionSettings s;
+  s.gravity = glm::vec3(0.0f);
+  s.ambientDensity = 0.0;
+  const UniformGrid<float> none;
+  const glm::vec3 c0 = system.centroid(0);
+  const glm::vec3 L0 = system.inertia(0) * system.bodies()[0].angularVelocity;
+  float drift = 0.0f, swing = 0.0f, worstL = 0.0f;
+  for (int n = 0; n < 2000; ++n) {
+    system.advance(0.001, s, none);
+    drift = std::max(drift, glm::length(system.centroid(0) - c0));
+    swing = std::max(swing, glm::length(system.bodies()[0].position));  // it starts at the world origin
+    const glm::vec3 L = system.inertia(0) * system.bodies()[0].angularVelocity;
+    worstL = std::max(worstL, glm::length(L - L0) / glm::length(L0));
+  }
+  std::printf(
+      "spinning l-block, 2 s: centroid moved %.2e m, origin up to %.4f m from where it started, |dL|/|L0| "
+      "%.2e\n",
+      drift, swing, worstL);
+  EXPECT_LT(drift, 1e-5f);
+  EXPECT_GT(swing, 0.09f);  // the origin, 0.048 m from the centroid, swings round it (measured 0.095 m)
+  EXPECT_LT(worstL, 3e-5f);
+}
+
 TEST(Mesh, LBlockIsNonConvexAndClosed) {
   const SceneBodies s = meshBody(std::string(EDDY_ASSET_DIR) + "/meshes/l-block.obj", "scene.json");
   const ShapeGeometry& g = s.bodies[0].geometry;
