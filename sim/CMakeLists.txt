@@ -23,3 +23,4 @@ target_sources(eddy_sim PRIVATE
 add_subdirectory(stages)
 add_subdirectory(thermo)
 add_subdirectory(bodies)
+add_subdirectory(liquid)

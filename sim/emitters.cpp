@@ -10,6 +10,7 @@
 
 #include "engine/error.h"
 #include "engine/scene.h"
+#include "sim/liquid/liquid_emitters.h"
 
 namespace eddy {
 namespace {
@@ -120,6 +121,7 @@ float emitScene(const nlohmann::json& emitters, const std::string& file, Vortons
     throw InputError(describe(file, "emitters", "expected an array of emitter objects"));
   float maxExcess = 0.0f;
   for (std::size_t n = 0; n < emitters.size(); ++n) {
+    if (isLiquidEmitter(emitters[n])) continue;  // sim/liquid/liquid_emitters.h
     const std::string prefix = "emitters[" + std::to_string(n) + "]";
     FieldReader r(emitters[n], file, prefix);
     const std::string type = r.text("type", {"vortex_ring", "density_ball", "thermal", "explosion"});

@@ -20,6 +20,7 @@
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
 #include "sim/diagnostics.h"
+#include "sim/liquid/flip_solver.h"
 #include "sim/surface/liquid_surface.h"
 #include "sim/thermo/thermo.h"
 #include "sim/vortons.h"
@@ -49,6 +50,7 @@ struct StepStats {
   double divergenceBefore = 0.0, divergenceAfter = 0.0;
   double buoyancyWork = 0.0;  // J, work done by buoyancy on the fluid since step 0 (trapezoidal in time)
   ThermoStepStats thermo;
+  FlipStats liquid;  // the liquid's step (liquid.model = flip)
 };
 
 // Everything the stages share. Each stage's header says which members it reads and writes.

@@ -12,40 +12,36 @@
 #include "sim/stages/remesh_stage.h"
 #include "sim/stages/surface_stage.h"
 #include "sim/bodies/walls_stage.h"
+#include "sim/liquid/liquid_emitters.h"
+#include "sim/liquid/liquid_stage.h"
 #include "sim/thermo/thermo_stages.h"
 
 namespace eddy {
 
 World::World() {
   declareParameters(params_);
-  auto integrate = std::make_unique<IntegrateStage>(velocityField_, ops_);
-  auto surface = std::make_unique<SurfaceStage>();
-  auto velocity = std::make_unique<VelocityStage>(velocityField_);
-  auto diagnostics = std::make_unique<DiagnosticsStage>();
-  auto health = std::make_unique<HealthStage>();
-  auto buoyancy = std::make_unique<BuoyancyStage>();
-  auto walls = std::make_unique<WallsStage>();
-  auto diffusion = std::make_unique<DiffusionStage>();
-  auto remesh = std::make_unique<RemeshStage>();
-  remesh_ = remesh.get();
-  walls_ = walls.get();
-  diffusion_ = diffusion.get();
-  buoyancy_ = buoyancy.get();
-  surface_ = surface.get();
-  velocityStage_ = velocity.get();
-  diagnostics_ = diagnostics.get();
-  health_ = health.get();
-  pipeline_.push_back(std::move(integrate));
-  pipeline_.push_back(std::move(diffusion));
-  pipeline_.push_back(std::make_unique<HeatStage>());
-  pipeline_.push_back(std::make_unique<OperationsStage>(ops_));
-  pipeline_.push_back(std::move(remesh));
-  pipeline_.push_back(std::move(walls));
-  pipeline_.push_back(std::move(buoyancy));
-  pipeline_.push_back(std::move(surface));
-  pipeline_.push_back(std::move(velocity));
-  pipeline_.push_back(std::move(diagnostics));
-  pipeline_.push_back(std::move(health));
+  auto own = [&](auto stage) {
+    auto* raw = stage.get();
+    stages_.push_back(std::move(stage));
+    return raw;
+  };
+  auto* integrate = own(std::make_unique<IntegrateStage>(velocityField_, ops_));
+  diffusion_ = own(std::make_unique<DiffusionStage>());
+  auto* heat = own(std::make_unique<HeatStage>());
+  auto* operations = own(std::make_unique<OperationsStage>(ops_));
+  remesh_ = own(std::make_unique<RemeshStage>());
+  walls_ = own(std::make_unique<WallsStage>());
+  buoyancy_ = own(std::make_unique<BuoyancyStage>());
+  surface_ = own(std::make_unique<SurfaceStage>());
+  velocityStage_ = own(std::make_unique<VelocityStage>(velocityField_));
+  diagnostics_ = own(std::make_unique<DiagnosticsStage>());
+  health_ = own(std::make_unique<HealthStage>());
+  liquid_ = own(std::make_unique<LiquidStage>());
+  gasPipeline_ = {integrate, diffusion_, heat,           operations,   remesh_, walls_,
+                  buoyancy_, surface_,   velocityStage_, diagnostics_, health_};
+  // A liquid's step: the liquid's own dynamics, then the same surface, diagnostics and health as a gas's.
+  liquidPipeline_ = {liquid_, surface_, diagnostics_, health_};
+  pipeline_ = gasPipeline_;
 }
 World::~World() = default;
 
@@ -61,17 +57,18 @@ void World::declareParameters(ParameterSet& p) {
   WallsStage::bindings().declare(p);
   HealthStage::bindings().declare(p);
   SurfaceStage::bindings().declare(p);
+  LiquidStage::bindings().declare(p);
 }
 
 std::vector<std::string> World::pipeline() const {
   std::vector<std::string> names;
-  for (const auto& stage : pipeline_) names.push_back(stage->name());
+  for (const Stage* stage : pipeline_) names.push_back(stage->name());
   return names;
 }
 
 void World::configure() {
   velocityField_.configure(params_);
-  for (const auto& stage : pipeline_) stage->configure(params_);
+  for (const auto& stage : stages_) stage->configure(params_);
 }
 
 void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std::string> overrides) {
@@ -79,27 +76,83 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   params_.setAll(scene.parameters, scene.path, "parameters");
   for (const std::string& assignment : overrides) params_.assign(assignment, "--set");
   HeatStage::validate(params_, scene.path);
+  LiquidStage::validate(params_, scene.path);
+  const LiquidSettings liquid = LiquidStage::bindings().read(params_);
+  liquidMode_ = liquid.enabled;
+  pipeline_ = liquidMode_ ? liquidPipeline_ : gasPipeline_;
+  if (scene.emitters.is_array()) {
+    for (std::size_t n = 0; n < scene.emitters.size(); ++n) {
+      const bool isLiquid = isLiquidEmitter(scene.emitters[n]);
+      if (isLiquid != liquidMode_) {
+        throw InputError(
+            describe(scene.path, "emitters[" + std::to_string(n) + "].type",
+                     liquidMode_ ? "must be liquid_box or liquid_ball with liquid.model = flip"
+                                 : "liquid_box and liquid_ball need parameters.liquid.model = flip"),
+            {"liquid.model"});
+      }
+    }
+  }
+  if (liquidMode_ && scene.operations.is_array() && !scene.operations.empty()) {
+    throw InputError(
+        describe(scene.path, "operations",
+                 "particle operations are not available for a liquid (liquid.model = flip): its box "
+                 "is closed and its particles are neither emitted nor removed"),
+        {"liquid.model"});
+  }
   SceneBodies sceneBodies = readBodies(scene.bodies, scene.path);
   const std::optional<Plane> wall = sceneBodies.plane;
   velocityField_.setWall(wall);
   walls_->setWall(wall);
   diffusion_->setWall(wall);
-  diagnostics_->setWall(wall);
+  diagnostics_->setWall(liquidMode_ ? std::nullopt : wall);
   Vortons v;
-  const float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
+  float maxExcess = emitScene(scene.emitters, scene.path, v, seed, budget_);
   loadBodies(std::move(sceneBodies), v, scene.path);
-  ops_.load(scene.operations, scene.path, seed, budget_);
-  opsJson_ = scene.operations;
+  ops_.load(liquidMode_ ? nlohmann::json::array() : scene.operations, scene.path, seed, budget_);
+  opsJson_ = liquidMode_ ? nlohmann::json::array() : scene.operations;
   opsFile_ = scene.path;
   seed_ = seed;
   Tracers t;
   ops_.emitInitial(v, t);
+  initialVelocity_.clear();
+  if (liquidMode_) {
+    // The liquid's box and solids, its particles, and a surface grid whose points are its cell centres.
+    const LiquidDomain domain = LiquidStage::domainOf(liquid);
+    const BodySystem* bodies = &bodies_;
+    auto solid = [bodies, wall](const glm::vec3& x) {
+      float d = wall ? wall->distance(x) : 1e30f;
+      for (const Body& b : bodies->bodies()) d = std::min(d, b.distance(x));
+      return d;
+    };
+    for (std::size_t i = 0; i < bodies_.bodies().size(); ++i) {
+      if (bodies_.bodies()[i].motion != BodyMotion::Static) {
+        throw InputError(
+            describe(scene.path, "bodies",
+                     "body '" + bodies_.bodies()[i].name +
+                         "' has a motion: a liquid's solids (liquid.model = flip) must be static"),
+            {"liquid.model"});
+      }
+    }
+    liquid_->configure(params_);
+    liquid_->setSolids(domain, solid);
+    LiquidEmission emission;
+    emission.domain = domain;
+    emission.densityExcess = liquid.density - VorticitySource::bindings().read(params_).ambientDensity;
+    emission.solid = solid;
+    emitLiquid(scene.emitters, scene.path, emission, seed, budget_, v, initialVelocity_);
+    maxExcess = emission.densityExcess;
+    if (!params_.isSet("grid.mode")) params_.setChoice("grid.mode", "fixed");
+    if (!params_.isSet("grid.spacing")) params_.setReal("grid.spacing", domain.h);
+    if (!params_.isSet("grid.min")) params_.setVec3("grid.min", domain.min + glm::vec3(0.5f * domain.h));
+    if (!params_.isSet("grid.max")) params_.setVec3("grid.max", domain.max() - glm::vec3(0.49f * domain.h));
+  }
   // Emitted vortons and burning fuel's expansion add kinetic energy that no budget accounts for. With
   // bodies the diagnostics' energy (the vorticity's, in free space or the plane's half-space) leaves out
-  // their no-through flow, and moving bodies do work on the fluid: no energy check applies.
+  // their no-through flow, and moving bodies do work on the fluid: no energy check applies. A liquid's
+  // energy is not the vorticity's at all.
   health_->setEnergyInjected(ops_.emitsVortons() ||
                              std::any_of(v.fuel.begin(), v.fuel.end(), [](double y) { return y > 0.0; }));
-  health_->setEnergyDefined(bodies_.empty());
+  health_->setEnergyDefined(bodies_.empty() && !liquidMode_);
   initialTracers_ = t;
   state_.tracers = std::move(t);
   if (maxExcess > 0.0f) params_.setDefault("surface.threshold", 0.5 * maxExcess);
@@ -109,7 +162,7 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
     throw InputError(describe(scene.path, "parameters.grid.max", "must exceed grid.min in every component"));
   }
   initial_ = v;
-  setVortons(std::move(v));
+  setVortons(std::move(v), initialVelocity_);
 }
 
 void World::loadBodies(SceneBodies scene, const Vortons& v, const std::string& file) {
@@ -144,7 +197,11 @@ void World::placeBody(std::size_t i, const glm::vec3& position, const glm::vec3&
   bodyViews_ = bodies_.views();
 }
 
-void World::setVortons(Vortons v) {
+void World::setVortons(Vortons v, std::vector<glm::vec3> velocity) {
+  if (liquidMode_) {
+    velocity.resize(v.size(), glm::vec3(0.0f));
+    state_.velocity = std::move(velocity);
+  }
   state_.vortons = std::move(v);
   state_.stats = StepStats{};
   profiler_.clear();
@@ -159,7 +216,7 @@ void World::reset() {
   state_.tracers = initialTracers_;
   bodies_.setStates(initialBodies_);
   bodyViews_ = bodies_.views();
-  setVortons(initial_);
+  setVortons(initial_, initialVelocity_);
 }
 
 // The step-0 state: the stages after the particles move, run once on the particles as they are.
@@ -173,6 +230,11 @@ void World::rebuildDerived() {
   configure();
   velocityField_.setFreeStream(ops_.wind(ParticleTarget::Vortons));
   StepContext context{profiler_};
+  if (liquidMode_) {
+    surface_->run(state_, context);
+    diagnostics_->run(state_, context);
+    return;
+  }
   walls_->run(state_, context);
   buoyancy_->run(state_, context);
   surface_->run(state_, context);
@@ -184,7 +246,7 @@ void World::step() {
   profiler_.beginFrame();
   configure();
   StepContext context{profiler_};
-  for (const auto& stage : pipeline_) stage->run(state_, context);
+  for (Stage* stage : pipeline_) stage->run(state_, context);
   if (!bodies_.empty()) bodyViews_ = bodies_.views();
 }
 
@@ -207,7 +269,7 @@ nlohmann::json World::statsJson() const {
   j["total_vorticity"] = vec(d.totalVorticity);
   j["linear_impulse"] = vec(d.linearImpulse);
   j["angular_impulse"] = vec(d.angularImpulse);
-  j["kinetic_energy"] = d.kineticEnergy;
+  j["kinetic_energy"] = liquidMode_ ? s.liquid.kineticEnergy : d.kineticEnergy;
   j["enstrophy"] = d.enstrophy;
   j["buoyancy_work"] = s.buoyancyWork;
   j["max_vorticity"] = d.maxVorticity;
@@ -229,6 +291,14 @@ nlohmann::json World::statsJson() const {
   j["fuel_burned"] = t.totalFuelBurned;
   j["burning"] = t.burning;
   j["body_heat"] = t.bodyHeat;
+  if (liquidMode_) {
+    const FlipStats& l = s.liquid;
+    j["liquid"] = {{"cells", l.liquidCells},
+                   {"pressure_iterations", l.iterations},
+                   {"pressure_residual", l.residual},
+                   {"max_speed", l.maxSpeed},
+                   {"max_curvature", l.maxCurvature}};
+  }
   if (!bodies_.empty()) {
     nlohmann::json bodies = nlohmann::json::array();
     for (const Body& b : bodies_.bodies())

@@ -41,6 +41,7 @@ class BuoyancyStage;
 class WallsStage;
 class DiffusionStage;
 class RemeshStage;
+class LiquidStage;
 
 class World {
  public:
@@ -61,13 +62,15 @@ class World {
   // effect at the next load or reset.
   void setBudget(const ParticleBudget& budget) { budget_ = budget; }
   const ParticleBudget& budget() const { return budget_; }
-  // Replaces the vortons (tests, embedding) and rebuilds the step-0 state.
-  void setVortons(Vortons v);
+  // Replaces the vortons (tests, embedding) and rebuilds the step-0 state. For a liquid (liquid.model =
+  // flip), `velocity` is the particles' (zero where missing); otherwise it is not used.
+  void setVortons(Vortons v, std::vector<glm::vec3> velocity = {});
   void reset();  // back to the vortons as loaded
 
   void step();
 
   const Vortons& vortons() const { return state_.vortons; }
+  bool isLiquid() const { return liquidMode_; }  // the scene chose liquid.model = flip
   const Tracers& tracers() const { return state_.tracers; }
   void setTracers(Tracers t) { state_.tracers = std::move(t); }
   std::span<const glm::vec3> velocity() const { return state_.velocity; }
@@ -109,10 +112,14 @@ class World {
   std::string opsFile_;
   std::uint64_t seed_ = 1;
   VelocityField velocityField_;
-  BodySystem bodies_;                // the scene's solid bodies (the plane is kept by the stages)
-  std::vector<Body> initialBodies_;  // their state at load, for reset
-  std::vector<BodyView> bodyViews_;  // what frameView shows of them, refreshed after each step
-  std::vector<std::unique_ptr<Stage>> pipeline_;
+  BodySystem bodies_;                           // the scene's solid bodies (the plane is kept by the stages)
+  std::vector<Body> initialBodies_;             // their state at load, for reset
+  std::vector<BodyView> bodyViews_;             // what frameView shows of them, refreshed after each step
+  std::vector<std::unique_ptr<Stage>> stages_;  // every stage, whichever pipeline runs it
+  std::vector<Stage*> gasPipeline_, liquidPipeline_;
+  std::vector<Stage*> pipeline_;  // the one the scene chose (liquid.model)
+  bool liquidMode_ = false;
+  std::vector<glm::vec3> initialVelocity_;  // the liquid particles' at load
   // The stages World also runs outside the pipeline (rebuilding the step-0 state) or asks for settings.
   SurfaceStage* surface_ = nullptr;
   VelocityStage* velocityStage_ = nullptr;
@@ -122,6 +129,7 @@ class World {
   WallsStage* walls_ = nullptr;
   DiffusionStage* diffusion_ = nullptr;
   RemeshStage* remesh_ = nullptr;
+  LiquidStage* liquid_ = nullptr;
 };
 
 }  // namespace eddy

@@ -65,6 +65,11 @@ void World::writeState(ArchiveWriter& out) const {
   out.f64(s.thermo.totalFuelBurned);
   writeParticles(out, "vortons", state_.vortons, kVortonFields);
   writeParticles(out, "tracers", state_.tracers, kTracerFields);
+  // A liquid's particle velocities are state (FLIP carries them from step to step); a gas's are derived.
+  out.beginSection("liquid");
+  const std::size_t liquidCount = liquidMode_ ? state_.velocity.size() : 0;
+  out.u64(liquidCount);
+  out.array(std::span<const glm::vec3>(state_.velocity.data(), liquidCount));
   // The bodies' motion (their shapes and fits come from the scene).
   out.beginSection("bodies");
   const std::vector<Body>& bodies = bodies_.bodies();
@@ -106,6 +111,14 @@ void World::readState(ArchiveReader& in) {
   }
   Vortons v = readParticles<Vortons>(in, "vortons", kVortonFields);
   Tracers t = readParticles<Tracers>(in, "tracers", kTracerFields);
+  in.expectSection("liquid");
+  const std::uint64_t liquidCount = in.u64();
+  if (liquidCount != (liquidMode_ ? v.size() : 0)) {
+    throw InputError(describe(in.file(), "liquid",
+                              "holds " + std::to_string(liquidCount) + " liquid velocities; expected " +
+                                  std::to_string(liquidMode_ ? v.size() : 0)));
+  }
+  std::vector<glm::vec3> liquidVelocity = in.array<glm::vec3>(liquidCount);
   in.expectSection("bodies");
   std::vector<Body> bodies = bodies_.bodies();
   const std::uint64_t count = in.u64();
@@ -134,6 +147,7 @@ void World::readState(ArchiveReader& in) {
   // stage's running state is read back.
   state_.vortons = std::move(v);
   state_.tracers = std::move(t);
+  if (liquidMode_) state_.velocity = std::move(liquidVelocity);
   state_.stats = s;
   profiler_.clear();
   rebuildDerived();

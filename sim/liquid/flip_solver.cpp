@@ -1,0 +1,742 @@
+#include "sim/liquid/flip_solver.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+
+#include "engine/parallel.h"
+
+namespace eddy {
+namespace {
+
+// The fraction of a triangle where a linear function with corner values a, b, c is negative.
+float triangleInside(float a, float b, float c) {
+  const int negative = int(a < 0.0f) + int(b < 0.0f) + int(c < 0.0f);
+  if (negative == 0) return 0.0f;
+  if (negative == 3) return 1.0f;
+  // Rotate so that `a` is the corner on its own side.
+  if (negative == 1) {
+    if (b < 0.0f) std::swap(a, b);
+    if (c < 0.0f) std::swap(a, c);
+    return a * a / ((a - b) * (a - c));
+  }
+  if (b >= 0.0f) std::swap(a, b);
+  if (c >= 0.0f) std::swap(a, c);
+  return 1.0f - a * a / ((a - b) * (a - c));
+}
+
+// The fraction of a square where the bilinear-ish function through its corners (in cyclic order) is
+// negative: four triangles about the centre, which takes the corners' mean.
+float squareInside(float a, float b, float c, float d) {
+  const float m = 0.25f * (a + b + c + d);
+  return 0.25f * (triangleInside(a, b, m) + triangleInside(b, c, m) + triangleInside(c, d, m) +
+                  triangleInside(d, a, m));
+}
+
+constexpr int kExtrapolationLayers = 4;
+
+}  // namespace
+
+void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid) {
+  domain_ = domain;
+  const int nx = domain.nx, ny = domain.ny, nz = domain.nz;
+  const std::size_t cx = std::size_t(nx) + 1, cy = std::size_t(ny) + 1, cz = std::size_t(nz) + 1;
+  corner_.assign(cx * cy * cz, 1e30f);
+  if (solid) {
+    parallel::forEach(0, cz, [&](std::size_t k) {
+      for (std::size_t j = 0; j < cy; ++j)
+        for (std::size_t i = 0; i < cx; ++i)
+          corner_[i + cx * (j + cy * k)] =
+              solid(domain.min + domain.h * glm::vec3(float(i), float(j), float(k)));
+    });
+  }
+  auto corner = [&](int i, int j, int k) { return corner_[std::size_t(i) + cx * (std::size_t(j) + cy * k)]; };
+  for (int a = 0; a < 3; ++a) {
+    const int fx = nx + (a == 0), fy = ny + (a == 1), fz = nz + (a == 2);
+    const std::size_t count = std::size_t(fx) * fy * fz;
+    open_[a].assign(count, 0.0f);
+    vel_[a].assign(count, 0.0f);
+    old_[a].assign(count, 0.0f);
+    weight_[a].assign(count, 0.0f);
+    valid_[a].assign(count, 0);
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const int ia[3] = {i, j, k};
+          const int n[3] = {nx, ny, nz};
+          float& open = open_[a][std::size_t(i) + std::size_t(fx) * (std::size_t(j) + std::size_t(fy) * k)];
+          if (ia[a] == 0 || ia[a] == n[a]) {
+            open = 0.0f;  // the box's walls
+            continue;
+          }
+          // The face's corners, in cyclic order over its two other axes.
+          const int b = (a + 1) % 3, c = (a + 2) % 3;
+          int p[4][3];
+          const int db[4] = {0, 1, 1, 0}, dc[4] = {0, 0, 1, 1};
+          for (int q = 0; q < 4; ++q) {
+            p[q][a] = ia[a];
+            p[q][b] = ia[b] + db[q];
+            p[q][c] = ia[c] + dc[q];
+          }
+          open = 1.0f - squareInside(corner(p[0][0], p[0][1], p[0][2]), corner(p[1][0], p[1][1], p[1][2]),
+                                     corner(p[2][0], p[2][1], p[2][2]), corner(p[3][0], p[3][1], p[3][2]));
+          if (open < 1e-3f) open = 0.0f;
+        }
+    });
+  }
+  const std::size_t cells = domain.cells();
+  phi_.assign(cells, 1.0f);
+  kappa_.assign(cells, 0.0f);
+  pressure_.assign(cells, 0.0f);
+  row_.assign(cells, -1);
+}
+
+float FlipSolver::solidDistance(const glm::vec3& x) const {
+  const float h = domain_.h;
+  const glm::vec3 q = (x - domain_.min) / h;
+  const int n[3] = {domain_.nx, domain_.ny, domain_.nz};
+  int i0[3];
+  float f[3];
+  for (int a = 0; a < 3; ++a) {
+    const float c = std::clamp(q[a], 0.0f, float(n[a]));
+    i0[a] = std::min(int(std::floor(c)), n[a] - 1);
+    f[a] = c - float(i0[a]);
+  }
+  const std::size_t cx = std::size_t(n[0]) + 1, cy = std::size_t(n[1]) + 1;
+  float v = 0.0f;
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+        v += w *
+             corner_[std::size_t(i0[0] + dx) + cx * (std::size_t(i0[1] + dy) + cy * std::size_t(i0[2] + dz))];
+      }
+  // The box's own walls.
+  const glm::vec3 lo = x - domain_.min, hi = domain_.max() - x;
+  const float box = std::min({lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
+  return std::min(v, box);
+}
+
+float FlipSolver::sample(int a, const std::vector<float>& field, const glm::vec3& x) const {
+  const float h = domain_.h;
+  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
+  int i0[3];
+  float f[3];
+  for (int b = 0; b < 3; ++b) {
+    const float q = (x[b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
+    const float c = std::clamp(q, 0.0f, float(n[b] - 1));
+    i0[b] = std::min(int(std::floor(c)), std::max(n[b] - 2, 0));
+    f[b] = n[b] > 1 ? c - float(i0[b]) : 0.0f;
+  }
+  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+  const int ox = n[0] > 1, oy = n[1] > 1, oz = n[2] > 1;
+  auto at = [&](int dx, int dy, int dz) {
+    return field[std::size_t(i0[0] + dx * ox) +
+                 sx * (std::size_t(i0[1] + dy * oy) + sy * std::size_t(i0[2] + dz * oz))];
+  };
+  const float c00 = at(0, 0, 0) + f[0] * (at(1, 0, 0) - at(0, 0, 0));
+  const float c10 = at(0, 1, 0) + f[0] * (at(1, 1, 0) - at(0, 1, 0));
+  const float c01 = at(0, 0, 1) + f[0] * (at(1, 0, 1) - at(0, 0, 1));
+  const float c11 = at(0, 1, 1) + f[0] * (at(1, 1, 1) - at(0, 1, 1));
+  const float c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+  return c0 + f[2] * (c1 - c0);
+}
+
+glm::vec3 FlipSolver::velocity(const std::vector<float>* field, const glm::vec3& x) const {
+  return {sample(0, field[0], x), sample(1, field[1], x), sample(2, field[2], x)};
+}
+
+void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u) {
+  const float h = domain_.h;
+  for (int a = 0; a < 3; ++a) {
+    const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
+    const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+    std::vector<float>& sum = old_[a];
+    std::vector<float>& weight = weight_[a];
+    std::fill(sum.begin(), sum.end(), 0.0f);
+    std::fill(weight.begin(), weight.end(), 0.0f);
+    for (std::size_t p = 0; p < x.size(); ++p) {
+      int i0[3];
+      float f[3];
+      bool inside = true;
+      for (int b = 0; b < 3; ++b) {
+        const float q = (x[p][b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
+        const float c = std::clamp(q, 0.0f, float(n[b] - 1) - 1e-4f);
+        i0[b] = int(std::floor(c));
+        f[b] = c - float(i0[b]);
+        inside = inside && n[b] > 1;
+      }
+      if (!inside) continue;
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+            const std::size_t id =
+                std::size_t(i0[0] + dx) + sx * (std::size_t(i0[1] + dy) + sy * std::size_t(i0[2] + dz));
+            sum[id] += w * u[p][a];
+            weight[id] += w;
+          }
+    }
+    std::vector<char>& valid = valid_[a];
+    for (std::size_t id = 0; id < sum.size(); ++id) {
+      valid[id] = weight[id] > 1e-6f;
+      sum[id] = valid[id] ? sum[id] / weight[id] : 0.0f;
+    }
+    extrapolate(a, sum, valid, kExtrapolationLayers);
+  }
+}
+
+void FlipSolver::extrapolate(int a, std::vector<float>& field, std::vector<char>& valid, int layers) {
+  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
+  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+  std::vector<char> next;
+  for (int layer = 0; layer < layers; ++layer) {
+    next = valid;
+    parallel::forEach(0, std::size_t(n[2]), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const std::size_t id = std::size_t(i) + sx * (std::size_t(j) + sy * std::size_t(k));
+          if (valid[id]) continue;
+          float sum = 0.0f;
+          int count = 0;
+          auto take = [&](int ii, int jj, int kk2) {
+            if (ii < 0 || jj < 0 || kk2 < 0 || ii >= n[0] || jj >= n[1] || kk2 >= n[2]) return;
+            const std::size_t nb = std::size_t(ii) + sx * (std::size_t(jj) + sy * std::size_t(kk2));
+            if (valid[nb]) {
+              sum += field[nb];
+              ++count;
+            }
+          };
+          take(i - 1, j, k);
+          take(i + 1, j, k);
+          take(i, j - 1, k);
+          take(i, j + 1, k);
+          take(i, j, k - 1);
+          take(i, j, k + 1);
+          if (count > 0) {
+            field[id] = sum / float(count);
+            next[id] = 1;
+          }
+        }
+    });
+    valid.swap(next);
+  }
+}
+
+void FlipSolver::classify(const UniformGrid<float>& surface) {
+  const LiquidDomain& d = domain_;
+  parallel::forEach(0, std::size_t(d.nz), [&](std::size_t kk) {
+    const int k = int(kk);
+    for (int j = 0; j < d.ny; ++j)
+      for (int i = 0; i < d.nx; ++i)
+        phi_[cell(i, j, k)] = surface.empty() ? 1.0f : surface.sample(d.cellCentre(i, j, k));
+  });
+}
+
+// kappa = div(grad phi / |grad phi|) at the cell centres by central differences, clamped to what the grid
+// resolves (|kappa| <= 1/h).
+// kappa = div(grad phi / |grad phi|) at the cell centres by central differences, clamped to what the grid
+// resolves (|kappa| <= 1/h). The SDF of a surface carried by particles has bumps of the particles' spacing,
+// whose curvature is of order 1/h; a surface-tension force driven by them is noise at the grid scale (and
+// parasitic currents). So the curvature is taken from the SDF smoothed by `passes` binomial [1 2 1] / 4
+// filters per axis: that leaves a sphere's curvature nearly exact (the smoothing adds (h^2/4) lap(phi) per
+// pass, a shift of the zero set by h^2 / (2R)) and damps the grid-scale bumps by a factor 4 per pass.
+void FlipSolver::curvature(const FlipSettings& s, float) {
+  const LiquidDomain& d = domain_;
+  std::fill(kappa_.begin(), kappa_.end(), 0.0f);
+  if (!(s.surfaceTension > 0.0f)) return;
+  const float h = d.h, limit = 1.0f / h;
+  smooth_ = phi_;
+  std::vector<float>& tmp = smoothTmp_;
+  tmp.resize(smooth_.size());
+  const int n[3] = {d.nx, d.ny, d.nz};
+  const std::size_t stride[3] = {1, std::size_t(d.nx), std::size_t(d.nx) * std::size_t(d.ny)};
+  for (int pass = 0; pass < s.curvatureSmoothing; ++pass) {
+    for (int a = 0; a < 3; ++a) {
+      parallel::forEach(0, std::size_t(d.nz), [&](std::size_t kk) {
+        const int k = int(kk);
+        for (int j = 0; j < d.ny; ++j)
+          for (int i = 0; i < d.nx; ++i) {
+            const int ijk[3] = {i, j, k};
+            const std::size_t c = cell(i, j, k);
+            const std::size_t lo = ijk[a] > 0 ? c - stride[a] : c, hi = ijk[a] + 1 < n[a] ? c + stride[a] : c;
+            tmp[c] = 0.25f * (smooth_[lo] + 2.0f * smooth_[c] + smooth_[hi]);
+          }
+      });
+      smooth_.swap(tmp);
+    }
+  }
+  auto phi = [&](int i, int j, int k) {
+    return smooth_[cell(std::clamp(i, 0, d.nx - 1), std::clamp(j, 0, d.ny - 1), std::clamp(k, 0, d.nz - 1))];
+  };
+  parallel::forEach(0, std::size_t(d.nz), [&](std::size_t kk) {
+    const int k = int(kk);
+    for (int j = 0; j < d.ny; ++j)
+      for (int i = 0; i < d.nx; ++i) {
+        if (std::abs(phi_[cell(i, j, k)]) > 3.0f * h) continue;
+        const float c = phi(i, j, k);
+        const float px = (phi(i + 1, j, k) - phi(i - 1, j, k)) / (2 * h);
+        const float py = (phi(i, j + 1, k) - phi(i, j - 1, k)) / (2 * h);
+        const float pz = (phi(i, j, k + 1) - phi(i, j, k - 1)) / (2 * h);
+        const float pxx = (phi(i + 1, j, k) - 2 * c + phi(i - 1, j, k)) / (h * h);
+        const float pyy = (phi(i, j + 1, k) - 2 * c + phi(i, j - 1, k)) / (h * h);
+        const float pzz = (phi(i, j, k + 1) - 2 * c + phi(i, j, k - 1)) / (h * h);
+        const float pxy =
+            (phi(i + 1, j + 1, k) - phi(i + 1, j - 1, k) - phi(i - 1, j + 1, k) + phi(i - 1, j - 1, k)) /
+            (4 * h * h);
+        const float pxz =
+            (phi(i + 1, j, k + 1) - phi(i + 1, j, k - 1) - phi(i - 1, j, k + 1) + phi(i - 1, j, k - 1)) /
+            (4 * h * h);
+        const float pyz =
+            (phi(i, j + 1, k + 1) - phi(i, j + 1, k - 1) - phi(i, j - 1, k + 1) + phi(i, j - 1, k - 1)) /
+            (4 * h * h);
+        const float g2 = px * px + py * py + pz * pz;
+        if (g2 < 1e-6f) continue;
+        const float num = pxx * (py * py + pz * pz) + pyy * (px * px + pz * pz) + pzz * (px * px + py * py) -
+                          2.0f * (px * py * pxy + px * pz * pxz + py * pz * pyz);
+        kappa_[cell(i, j, k)] = std::clamp(num / (g2 * std::sqrt(g2)), -limit, limit);
+      }
+  });
+}
+
+void FlipSolver::project(float dt, const FlipSettings& s, double divergence, FlipStats& stats) {
+  const LiquidDomain& d = domain_;
+  const int n[3] = {d.nx, d.ny, d.nz};
+  const std::size_t stride[3] = {1, std::size_t(d.nx), std::size_t(d.nx) * std::size_t(d.ny)};
+  auto face = [&](int a, int i, int j, int k) {
+    const std::size_t fx = std::size_t(d.nx + (a == 0)), fy = std::size_t(d.ny + (a == 1));
+    return std::size_t(i) + fx * (std::size_t(j) + fy * std::size_t(k));
+  };
+  // Liquid cells: inside the surface and not shut in by solids.
+  cells_.clear();
+  std::fill(row_.begin(), row_.end(), -1);
+  for (int k = 0; k < d.nz; ++k)
+    for (int j = 0; j < d.ny; ++j)
+      for (int i = 0; i < d.nx; ++i) {
+        if (!(phi_[cell(i, j, k)] < 0.0f)) continue;
+        float open = 0.0f;
+        for (int a = 0; a < 3; ++a) {
+          int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          hi[a] += 1;
+          open += open_[a][face(a, lo[0], lo[1], lo[2])] + open_[a][face(a, hi[0], hi[1], hi[2])];
+        }
+        if (open <= 0.0f) continue;
+        row_[cell(i, j, k)] = std::int32_t(cells_.size());
+        cells_.push_back(cell(i, j, k));
+      }
+  const std::size_t m = cells_.size();
+  stats.liquidCells = m;
+  diag_.assign(m, 0.0);
+  rhs_.assign(m, 0.0);
+  for (int a = 0; a < 3; ++a) off_[a].assign(m, 0.0f);
+  // Scaled pressure P = p dt / (rho h): the face update is u -= P_hi - P_lo, and the open-fraction weighted
+  // divergence of the updated field, sum_f w_f (u_f . n_f), must equal h * divergence.
+  const float jumpScale = dt / (s.density * d.h);
+  auto index = [&](std::size_t c, int out[3]) {
+    out[0] = int(c % std::size_t(d.nx));
+    out[1] = int((c / std::size_t(d.nx)) % std::size_t(d.ny));
+    out[2] = int(c / (std::size_t(d.nx) * std::size_t(d.ny)));
+  };
+  parallel::forEach(0, m, [&](std::size_t r) {
+    const std::size_t c = cells_[r];
+    int ijk[3];
+    index(c, ijk);
+    double diag = 0.0, b = double(d.h) * divergence;
+    for (int a = 0; a < 3; ++a) {
+      for (int side = 0; side < 2; ++side) {
+        int f[3] = {ijk[0], ijk[1], ijk[2]};
+        if (side == 1) f[a] += 1;
+        const float w = open_[a][face(a, f[0], f[1], f[2])];
+        const float u = vel_[a][face(a, f[0], f[1], f[2])];
+        b -= double(w) * (side == 1 ? u : -u);
+        if (w <= 0.0f) continue;
+        const int nb = ijk[a] + (side == 1 ? 1 : -1);
+        if (nb < 0 || nb >= n[a]) continue;
+        const std::size_t cn = side == 1 ? c + stride[a] : c - stride[a];
+        if (row_[cn] >= 0) {
+          diag += w;
+          if (side == 1) off_[a][r] = -w;
+        } else {
+          // Ghost fluid: the surface lies at theta h towards the air cell, where the pressure is sigma kappa.
+          const float pi = phi_[c], pn = phi_[cn];
+          const float theta = std::max(pi / (pi - pn), 0.01f);
+          diag += w / theta;
+          if (s.surfaceTension > 0.0f) {
+            const float kappa = kappa_[c] + std::min(theta, 1.0f) * (kappa_[cn] - kappa_[c]);
+            b += double(w) * double(s.surfaceTension * kappa * jumpScale) / theta;
+          }
+        }
+      }
+    }
+    diag_[r] = diag;
+    rhs_[r] = b;
+  });
+  std::array<std::vector<std::int32_t>, 3>& minus = minus_;
+  std::array<std::vector<std::int32_t>, 3>& plus = plus_;
+  for (int a = 0; a < 3; ++a) {
+    minus[a].assign(m, -1);
+    plus[a].assign(m, -1);
+  }
+  parallel::forEach(0, m, [&](std::size_t r) {
+    const std::size_t c = cells_[r];
+    int ijk[3];
+    index(c, ijk);
+    for (int a = 0; a < 3; ++a) {
+      if (ijk[a] > 0) minus[a][r] = row_[c - stride[a]];
+      if (ijk[a] + 1 < n[a]) plus[a][r] = row_[c + stride[a]];
+    }
+  });
+  // MIC(0) (Bridson, "Fluid Simulation for Computer Graphics", with tau = 0.97 and the safety 0.25).
+  precon_.assign(m, 0.0);
+  for (std::size_t r = 0; r < m; ++r) {
+    double e = diag_[r];
+    for (int a = 0; a < 3; ++a) {
+      const std::int32_t q = minus[a][r];
+      if (q < 0) continue;
+      const double aq = off_[a][std::size_t(q)] * precon_[std::size_t(q)];
+      double others = 0.0;
+      for (int b = 0; b < 3; ++b)
+        if (b != a) others += off_[b][std::size_t(q)];
+      e -= aq * aq +
+           0.97 * off_[a][std::size_t(q)] * others * precon_[std::size_t(q)] * precon_[std::size_t(q)];
+    }
+    if (e < 0.25 * diag_[r]) e = diag_[r];
+    precon_[r] = e > 0.0 ? 1.0 / std::sqrt(e) : 0.0;
+  }
+  rhs_.resize(m);
+  solution_.assign(m, 0.0);
+  stats.iterations = solve(rhs_, solution_, s, stats.residual);
+  std::fill(pressure_.begin(), pressure_.end(), 0.0f);
+  for (std::size_t r = 0; r < m; ++r) pressure_[cells_[r]] = float(solution_[r]);
+  // Update the faces next to the liquid; closed faces take the walls' (zero) velocity.
+  for (int a = 0; a < 3; ++a) {
+    const int fx = d.nx + (a == 0), fy = d.ny + (a == 1), fz = d.nz + (a == 2);
+    std::vector<char>& valid = valid_[a];
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const std::size_t id = face(a, i, j, k);
+          const float w = open_[a][id];
+          if (w <= 0.0f) {
+            vel_[a][id] = 0.0f;
+            valid[id] = 1;
+            continue;
+          }
+          int ijk[3] = {i, j, k};
+          const std::size_t hiCell = cell(i, j, k);  // the cell above the face (its index is in range: w > 0)
+          ijk[a] -= 1;
+          const std::size_t loCell = cell(ijk[0], ijk[1], ijk[2]);
+          const bool lo = row_[loCell] >= 0, hi = row_[hiCell] >= 0;
+          if (!lo && !hi) {
+            valid[id] = weight_[a][id] > 1e-6f;
+            continue;
+          }
+          auto ghost = [&](std::size_t in, std::size_t out) {
+            // The air side's pressure from the surface condition p = sigma kappa at theta h.
+            const float pi = phi_[in], pn = phi_[out];
+            const float theta = std::max(pi / (pi - pn), 0.01f);
+            float pg = 0.0f;
+            if (s.surfaceTension > 0.0f)
+              pg = s.surfaceTension * (kappa_[in] + std::min(theta, 1.0f) * (kappa_[out] - kappa_[in])) *
+                   jumpScale;
+            return pressure_[in] + (pg - pressure_[in]) / theta;
+          };
+          const float plo = lo ? pressure_[loCell] : ghost(hiCell, loCell);
+          const float phi = hi ? pressure_[hiCell] : ghost(loCell, hiCell);
+          vel_[a][id] -= phi - plo;
+          valid[id] = 1;
+        }
+    });
+  }
+}
+
+// Preconditioned conjugate gradients on the liquid cells' system (built by project), from x as given.
+int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, const FlipSettings& s,
+                      double& residual) {
+  const std::size_t m = cells_.size();
+  const std::array<std::vector<std::int32_t>, 3>& minus = minus_;
+  const std::array<std::vector<std::int32_t>, 3>& plus = plus_;
+  auto applyPreconditioner = [&](const std::vector<double>& in, std::vector<double>& out) {
+    std::vector<double>& t = q_;
+    for (std::size_t r = 0; r < m; ++r) {
+      double v = in[r];
+      for (int a = 0; a < 3; ++a) {
+        const std::int32_t q = minus[a][r];
+        if (q >= 0) v -= off_[a][std::size_t(q)] * precon_[std::size_t(q)] * t[std::size_t(q)];
+      }
+      t[r] = v * precon_[r];
+    }
+    for (std::size_t r = m; r-- > 0;) {
+      double v = t[r];
+      for (int a = 0; a < 3; ++a) {
+        const std::int32_t q = plus[a][r];
+        if (q >= 0) v -= off_[a][r] * precon_[r] * out[std::size_t(q)];
+      }
+      out[r] = v * precon_[r];
+    }
+  };
+  auto apply = [&](const std::vector<double>& in, std::vector<double>& out) {
+    parallel::forEach(0, m, [&](std::size_t r) {
+      double v = diag_[r] * in[r];
+      for (int a = 0; a < 3; ++a) {
+        if (plus[a][r] >= 0) v += off_[a][r] * in[std::size_t(plus[a][r])];
+        if (minus[a][r] >= 0) v += off_[a][std::size_t(minus[a][r])] * in[std::size_t(minus[a][r])];
+      }
+      out[r] = v;
+    });
+  };
+  auto maxAbs = [](const std::vector<double>& v) {
+    double x = 0.0;
+    for (double e : v) x = std::max(x, std::abs(e));
+    return x;
+  };
+  auto dot = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+    return s;
+  };
+  r_ = b;
+  const double scale = maxAbs(b);
+  int iterations = 0;
+  residual = 0.0;
+  if (m > 0 && scale > 0.0) {
+    z_.assign(m, 0.0);
+    q_.assign(m, 0.0);
+    s_.assign(m, 0.0);
+    applyPreconditioner(r_, z_);
+    s_ = z_;
+    double rho = dot(z_, r_);
+    std::vector<double> as(m);
+    for (int it = 1; it <= s.maxIterations; ++it) {
+      apply(s_, as);
+      const double denom = dot(s_, as);
+      if (!(denom > 0.0)) break;
+      const double alpha = rho / denom;
+      for (std::size_t r = 0; r < m; ++r) {
+        x[r] += alpha * s_[r];
+        r_[r] -= alpha * as[r];
+      }
+      iterations = it;
+      residual = maxAbs(r_) / scale;
+      if (residual <= s.tolerance) break;
+      applyPreconditioner(r_, z_);
+      const double rhoNew = dot(z_, r_);
+      const double beta = rhoNew / rho;
+      rho = rhoNew;
+      for (std::size_t r = 0; r < m; ++r) s_[r] = z_[r] + beta * s_[r];
+    }
+  }
+  return iterations;
+}
+
+glm::vec3 FlipSolver::keepOut(glm::vec3 y, glm::vec3& u) const {
+  const float h = domain_.h, margin = 0.25f * h;
+  const float dist = solidDistance(y);
+  if (dist < margin) {
+    const float e = 0.25f * h;
+    glm::vec3 g{solidDistance(y + glm::vec3(e, 0, 0)) - solidDistance(y - glm::vec3(e, 0, 0)),
+                solidDistance(y + glm::vec3(0, e, 0)) - solidDistance(y - glm::vec3(0, e, 0)),
+                solidDistance(y + glm::vec3(0, 0, e)) - solidDistance(y - glm::vec3(0, 0, e))};
+    const float len = glm::length(g);
+    if (len > 1e-12f) {
+      g /= len;
+      y += (margin - dist) * g;
+      const float un = glm::dot(u, g);
+      if (un < 0.0f) u -= un * g;  // free slip: no velocity into the wall
+    }
+  }
+  return glm::clamp(y, domain_.min + glm::vec3(margin), domain_.max() - glm::vec3(margin));
+}
+
+void FlipSolver::advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const {
+  parallel::forEach(
+      0, x.size(),
+      [&](std::size_t p) {
+        const glm::vec3 mid = x[p] + 0.5f * dt * velocity(vel_, x[p]);
+        x[p] = keepOut(x[p] + dt * velocity(vel_, mid), u[p]);
+      },
+      256);
+}
+
+// The particles' own density: where they have bunched (FLIP's grid is divergence-free, but particles
+// sampling it drift together within cells and pile up against walls), more particle volume sits in a cell
+// than the cell holds and the liquid's surface, splatted from them, sinks. Each step moves them apart by a
+// displacement d = -grad q with div d = e, e the cell's excess of particle volume over its own volume
+// (Kugelstadt, Longva, Thuerey & Bender 2019, "Implicit density projection for volume conserving
+// liquids"): the same system as the pressure's, q = 0 on the free surface. Cells at the surface only push
+// apart (their deficit is the surface's partial filling, not a void).
+void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
+                              const FlipSettings& s, FlipStats& stats) {
+  const LiquidDomain& d = domain_;
+  const std::size_t m = cells_.size();
+  if (m == 0 || !(s.densityRelaxation > 0.0f)) return;
+  const float h = d.h;
+  fill_.assign(d.cells(), 0.0f);
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
+    int i0[3];
+    float f[3];
+    const int n[3] = {d.nx, d.ny, d.nz};
+    for (int a = 0; a < 3; ++a) {
+      const float c = std::clamp(q[a], 0.0f, float(n[a] - 1));
+      i0[a] = std::min(int(std::floor(c)), std::max(n[a] - 2, 0));
+      f[a] = n[a] > 1 ? c - float(i0[a]) : 0.0f;
+    }
+    for (int dz = 0; dz < 2; ++dz)
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          const int ii = std::min(i0[0] + dx, n[0] - 1), jj = std::min(i0[1] + dy, n[1] - 1),
+                    kk = std::min(i0[2] + dz, n[2] - 1);
+          const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+          fill_[cell(ii, jj, kk)] += w * vol[p];
+        }
+  }
+  const float cellVolume = h * h * h;
+  double worst = 0.0;
+  for (std::size_t r = 0; r < m; ++r) {
+    const std::size_t c = cells_[r];
+    // Next to air (not to a wall): the cell is partly filled.
+    bool surface = false;
+    const int ijk[3] = {int(c % std::size_t(d.nx)), int((c / std::size_t(d.nx)) % std::size_t(d.ny)),
+                        int(c / (std::size_t(d.nx) * std::size_t(d.ny)))};
+    const int n[3] = {d.nx, d.ny, d.nz};
+    const std::size_t stride[3] = {1, std::size_t(d.nx), std::size_t(d.nx) * std::size_t(d.ny)};
+    for (int a = 0; a < 3; ++a) {
+      if (ijk[a] > 0 && !(phi_[c - stride[a]] < 0.0f)) surface = true;
+      if (ijk[a] + 1 < n[a] && !(phi_[c + stride[a]] < 0.0f)) surface = true;
+    }
+    double e = double(fill_[c] / cellVolume) - 1.0;
+    if (surface) e = std::max(e, 0.0);
+    worst = std::max(worst, e);
+    rhs_[r] = double(h) * double(s.densityRelaxation) * e;
+  }
+  stats.maxCompression = float(worst);
+  solution_.assign(m, 0.0);
+  double residual = 0.0;
+  stats.densityIterations = solve(rhs_, solution_, s, residual);
+  std::fill(pressure_.begin(), pressure_.end(), 0.0f);
+  for (std::size_t r = 0; r < m; ++r) pressure_[cells_[r]] = float(solution_[r]);
+  // Face displacements (old_ is free after the transfer back), extrapolated past the liquid.
+  const float limit = 0.5f * h;
+  for (int a = 0; a < 3; ++a) {
+    const int fx = d.nx + (a == 0), fy = d.ny + (a == 1), fz = d.nz + (a == 2);
+    std::vector<float>& disp = old_[a];
+    std::vector<char>& valid = valid_[a];
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const std::size_t id = std::size_t(i) + std::size_t(fx) * (std::size_t(j) + std::size_t(fy) * k);
+          disp[id] = 0.0f;
+          valid[id] = 0;
+          if (open_[a][id] <= 0.0f) {
+            valid[id] = 1;
+            continue;
+          }
+          int ijk[3] = {i, j, k};
+          const std::size_t hiCell = cell(i, j, k);
+          ijk[a] -= 1;
+          const std::size_t loCell = cell(ijk[0], ijk[1], ijk[2]);
+          const bool lo = row_[loCell] >= 0, hi = row_[hiCell] >= 0;
+          if (!lo && !hi) continue;
+          auto ghost = [&](std::size_t in, std::size_t out) {
+            const float theta = std::max(phi_[in] / (phi_[in] - phi_[out]), 0.01f);
+            return pressure_[in] - pressure_[in] / theta;
+          };
+          const float qlo = lo ? pressure_[loCell] : ghost(hiCell, loCell);
+          const float qhi = hi ? pressure_[hiCell] : ghost(loCell, hiCell);
+          disp[id] = std::clamp(-(qhi - qlo), -limit, limit);
+          valid[id] = 1;
+        }
+    });
+    extrapolate(a, disp, valid, 2);
+  }
+  parallel::forEach(
+      0, x.size(), [&](std::size_t p) { x[p] = keepOut(x[p] + velocity(old_, x[p]), u[p]); }, 256);
+}
+
+FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
+                           std::span<glm::vec3> omega, const UniformGrid<float>& surface, double targetVolume,
+                           double volume, float dt, const FlipSettings& s, Profiler& profiler) {
+  FlipStats stats;
+  {
+    auto scope = profiler.scope("transfer");
+    particlesToGrid(x, u);
+  }
+  {
+    auto pressureScope = profiler.scope("pressure");
+    for (int a = 0; a < 3; ++a) {
+      const float g = s.gravity[a] * dt;
+      vel_[a] = old_[a];
+      for (float& v : vel_[a]) v += g;
+    }
+    classify(surface);
+    curvature(s, dt);
+    stats.maxCurvature = 0.0f;
+    for (std::size_t c = 0; c < phi_.size(); ++c)
+      if (std::abs(phi_[c]) < domain_.h)
+        stats.maxCurvature = std::max(stats.maxCurvature, std::abs(kappa_[c]));
+    const double divergence = s.volumeRate > 0.0f && targetVolume > 0.0
+                                  ? double(s.volumeRate) * (targetVolume - volume) / targetVolume
+                                  : 0.0;
+    project(dt, s, divergence, stats);
+    for (int a = 0; a < 3; ++a) extrapolate(a, vel_[a], valid_[a], kExtrapolationLayers);
+  }
+  {
+    auto transferScope = profiler.scope("transfer");
+    // Grid -> particles: FLIP's change of the grid velocity, blended with PIC's interpolated velocity.
+    const float alpha = s.flipRatio, e = 0.5f * domain_.h;
+    parallel::forEach(
+        0, x.size(),
+        [&](std::size_t p) {
+          const glm::vec3 unew = velocity(vel_, x[p]), uold = velocity(old_, x[p]);
+          u[p] = alpha * (u[p] + unew - uold) + (1.0f - alpha) * unew;
+          auto comp = [&](int a, int b, float sign) {
+            glm::vec3 d(0.0f);
+            d[b] = e * sign;
+            return sample(a, vel_[a], x[p] + d);
+          };
+          omega[p] = glm::vec3((comp(2, 1, 1) - comp(2, 1, -1) - comp(1, 2, 1) + comp(1, 2, -1)) / (2 * e),
+                               (comp(0, 2, 1) - comp(0, 2, -1) - comp(2, 0, 1) + comp(2, 0, -1)) / (2 * e),
+                               (comp(1, 0, 1) - comp(1, 0, -1) - comp(0, 1, 1) + comp(0, 1, -1)) / (2 * e));
+        },
+        256);
+  }
+  {
+    auto scope = profiler.scope("advect");
+    advect(x, u, dt);
+  }
+  {
+    auto scope = profiler.scope("relax");
+    relaxDensity(x, u, vol, s, stats);
+  }
+  double energy = 0.0;
+  float maxSpeed = 0.0f;
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    const float s2 = glm::dot(u[p], u[p]);
+    maxSpeed = std::max(maxSpeed, s2);
+    energy += 0.5 * double(s.density) * double(vol[p]) * double(s2);
+  }
+  stats.maxSpeed = std::sqrt(maxSpeed);
+  stats.kineticEnergy = energy;
+  return stats;
+}
+
+double FlipSolver::stableStep(std::span<const glm::vec3> u, double cfl, const FlipSettings& s) const {
+  float maxSpeed = 0.0f;
+  for (const glm::vec3& v : u) maxSpeed = std::max(maxSpeed, glm::dot(v, v));
+  const double h = domain_.h;
+  double dt = cfl * h / (std::sqrt(double(maxSpeed)) + std::sqrt(h * double(glm::length(s.gravity))) + 1e-12);
+  if (s.surfaceTension > 0.0f)
+    dt = std::min(
+        dt, std::sqrt(0.5 * double(s.density) * h * h * h / (2.0 * std::numbers::pi * s.surfaceTension)));
+  return dt;
+}
+
+}  // namespace eddy

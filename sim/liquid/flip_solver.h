@@ -1,0 +1,131 @@
+// A free-surface liquid on a staggered (MAC) grid, carried by particles: FLIP/PIC (Zhu & Bridson 2005) with
+// a pressure projection restricted to the liquid. The air is a void at constant pressure (a one-phase free
+// surface, docs/liquid.md says why); where the liquid is comes from the frame's signed distance field
+// (negative in the liquid), which also gives the free surface's sub-cell position for the ghost-fluid
+// pressure condition (Gibou et al. 2002; Enright, Nguyen, Gibou & Fedkiw 2003) and its curvature for
+// surface tension, a pressure jump p = sigma * kappa across the surface. Solids (the domain's box, the
+// scene's bodies) enter through the fraction of each cell face that is open to the liquid (Batty, Bertails &
+// Bridson 2007), so curved containers are not staircases; their walls are free-slip.
+//
+// One step: particles -> grid (trilinear weights), gravity, projection (pressure by MIC(0)-preconditioned
+// conjugate gradients), extrapolation of the velocity a few cells past the liquid, grid -> particles
+// (FLIP blended with PIC), and second-order advection through the projected field with the particles kept
+// out of the solids.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/profiler.h"
+#include "engine/uniform_grid.h"
+
+namespace eddy {
+
+// The liquid's box of cells: cell (i, j, k) spans min + h * [i, i+1] x [j, j+1] x [k, k+1]. The box's faces
+// are solid walls.
+struct LiquidDomain {
+  glm::vec3 min{0.0f};
+  float h = 0.05f;  // m
+  int nx = 1, ny = 1, nz = 1;
+  glm::vec3 max() const { return min + h * glm::vec3(float(nx), float(ny), float(nz)); }
+  glm::vec3 cellCentre(int i, int j, int k) const {
+    return min + h * glm::vec3(float(i) + 0.5f, float(j) + 0.5f, float(k) + 0.5f);
+  }
+  std::size_t cells() const { return std::size_t(nx) * std::size_t(ny) * std::size_t(nz); }
+};
+
+struct FlipSettings {
+  float density = 1000.0f;      // kg/m^3, the liquid's
+  float surfaceTension = 0.0f;  // N/m
+  float flipRatio = 0.97f;      // 1 = pure FLIP, 0 = pure PIC
+  glm::vec3 gravity{0.0f, -9.81f, 0.0f};
+  double tolerance = 1e-6;  // the pressure solve's residual, relative to its right-hand side (max norm)
+  int maxIterations = 500;
+  // Drives the liquid's volume back to its target: a divergence of rate * (V - V0) / V0 in the liquid's
+  // cells, 1/s; 0 = off.
+  float volumeRate = 0.0f;
+  int curvatureSmoothing = 2;
+  // Fraction of the particles' bunching undone each step by moving them apart (0 = off, 1 = all of it).
+  float densityRelaxation = 1.0f;  // binomial filter passes over the SDF before its curvature is taken
+};
+
+struct FlipStats {
+  int iterations = 0;           // conjugate-gradient iterations of the pressure solve
+  double residual = 0.0;        // its final residual relative to the right-hand side
+  std::size_t liquidCells = 0;  // cells the pressure was solved in
+  float maxSpeed = 0.0f;        // m/s, of the particles after the step
+  double kineticEnergy = 0.0;   // J, of the particles after the step
+  float maxCurvature = 0.0f;    // 1/m, largest |kappa| at the free surface
+  float maxCompression = 0.0f;  // the largest excess of particle volume over a cell's volume (fraction)
+  int densityIterations = 0;    // iterations of the density relaxation's solve
+};
+
+class FlipSolver {
+ public:
+  // Sets the box and samples the solids' signed distance (positive in the liquid's space, negative in a
+  // solid) at the cell corners; `solid` is called for corners of the box only. Rebuilds the open fractions.
+  void setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid);
+  const LiquidDomain& domain() const { return domain_; }
+
+  // Advances the particles (positions x, velocities u, volumes vol; vorticity `omega` is written: the curl
+  // of the projected field at each particle) by dt. `surface` is the liquid's signed distance (negative
+  // inside) on any grid that covers the box; `targetVolume` (m^3) is what the volume correction aims at
+  // (0: none) and `volume` the liquid's present volume. Profiler rows: transfer (particles to grid and back),
+  // pressure (classification, curvature, the projection, extrapolation), advect.
+  FlipStats step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
+                 std::span<glm::vec3> omega, const UniformGrid<float>& surface, double targetVolume,
+                 double volume, float dt, const FlipSettings& s, Profiler& profiler);
+
+  // The largest stable step at the particles' speeds: dt <= cfl * h / (max|u| + sqrt(h |g|)), and with
+  // surface tension the capillary limit dt <= sqrt(rho h^3 / (2 pi sigma)) (Brackbill, Kothe & Zemach 1992,
+  // with the void's density zero in their mean density).
+  double stableStep(std::span<const glm::vec3> u, double cfl, const FlipSettings& s) const;
+
+  // The solids' signed distance at x, trilinear from the corner samples (m).
+  float solidDistance(const glm::vec3& x) const;
+
+ private:
+  std::size_t cell(int i, int j, int k) const {
+    return std::size_t(i) +
+           std::size_t(domain_.nx) * (std::size_t(j) + std::size_t(domain_.ny) * std::size_t(k));
+  }
+  void particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u);
+  void classify(const UniformGrid<float>& surface);
+  void curvature(const FlipSettings& s, float dt);
+  void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
+  void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
+  float sample(int component, const std::vector<float>& field, const glm::vec3& x) const;
+  glm::vec3 velocity(const std::vector<float>* field, const glm::vec3& x) const;
+  void advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const;
+  // x moved out of the solids and into the box (free slip: u loses its component into a wall).
+  glm::vec3 keepOut(glm::vec3 x, glm::vec3& u) const;
+  void relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
+                    const FlipSettings& s, FlipStats& stats);
+  int solve(const std::vector<double>& b, std::vector<double>& x, const FlipSettings& s, double& residual);
+
+  LiquidDomain domain_;
+  std::vector<float> corner_;              // solid distance at the (nx+1)(ny+1)(nz+1) corners
+  std::vector<float> open_[3];             // per face of each axis: the fraction open to the liquid
+  std::vector<float> vel_[3];              // face velocities after the projection
+  std::vector<float> old_[3];              // as transferred from the particles (FLIP's reference)
+  std::vector<float> weight_[3];           // transfer weights
+  std::vector<char> valid_[3];             // faces whose value is known (before extrapolation)
+  std::vector<float> phi_;                 // the liquid's signed distance at cell centres
+  std::vector<float> kappa_;               // curvature at cell centres (1/m)
+  std::vector<float> smooth_, smoothTmp_;  // the smoothed SDF the curvature is taken from
+  std::vector<float> pressure_;            // p dt / (rho h), m/s
+  std::vector<std::int32_t> row_;          // liquid cell -> unknown, or -1
+  std::array<std::vector<std::int32_t>, 3> minus_, plus_;  // an unknown's neighbours' unknowns, or -1
+  std::vector<float> fill_;         // particle volume deposited at each cell centre (m^3)
+  std::vector<std::size_t> cells_;  // unknown -> cell
+  std::vector<double> diag_, rhs_, precon_, r_, z_, s_, q_, solution_;
+  std::vector<float> off_[3];  // -A between an unknown and its + neighbour along each axis
+};
+
+}  // namespace eddy

@@ -1,0 +1,120 @@
+#include "sim/liquid/liquid_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "engine/error.h"
+#include "sim/stages/integrate_stage.h"
+#include "sim/stages/vorticity_source.h"
+
+namespace eddy {
+namespace {
+const Choices<bool>& models() {
+  static const Choices<bool> table("liquid.model", {{"none", false}, {"flip", true}});
+  return table;
+}
+// Cells a liquid domain may have (each costs about 120 bytes of solver state).
+constexpr double kMaxLiquidCells = 64.0 * 1024 * 1024;
+}  // namespace
+
+const ParameterBindings<LiquidSettings>& LiquidStage::bindings() {
+  using S = LiquidSettings;
+  static const auto b =
+      ParameterBindings<S>()
+          .choice("liquid.model", &S::enabled, models(),
+                  "none: the vortons are a gas (vortex dynamics); flip: they are a free-surface liquid, "
+                  "moved by a pressure projection on a staggered grid (docs/liquid.md). Chosen at load.")
+          .real("liquid.density", &S::density, 1.0, 1e5, "kg/m^3",
+                "The liquid's density; the air (fluid.ambient_density) must be at most 1/100 of it.")
+          .real("liquid.surface_tension", &S::surfaceTension, 0.0, 10.0, "N/m",
+                "Surface tension sigma: a pressure jump sigma * kappa across the surface, the curvature "
+                "kappa taken from the signed distance field (water-air: 0.072).")
+          .real("liquid.flip_ratio", &S::flipRatio, 0.0, 1.0, "",
+                "Blend of the particles' velocity update: 1 = FLIP (keeps vortices and splashes, noisier), "
+                "0 = PIC (smooth, damps the flow).")
+          .real("liquid.spacing", &S::spacing, 1e-4, 10.0, "m",
+                "Cell size of the liquid's pressure grid; its particles sit at half this spacing.")
+          .vec3("liquid.domain_min", &S::domainMin, -1e4, 1e4, "m",
+                "Lower corner of the liquid's box (its faces are solid, free-slip walls).")
+          .vec3("liquid.domain_max", &S::domainMax, -1e4, 1e4, "m", "Upper corner of the liquid's box.")
+          .real("liquid.tolerance", &S::tolerance, 1e-12, 1e-2, "",
+                "Pressure solve: stop when the residual is this fraction of the right-hand side.")
+          .integer("liquid.max_iterations", &S::maxIterations, 1, 100000, "",
+                   "Pressure solve: the most conjugate-gradient iterations.")
+          .real("liquid.volume_rate", &S::volumeRate, 0.0, 100.0, "1/s",
+                "Volume control: a divergence of this rate times the relative volume error drives the "
+                "liquid's volume (inside its surface) back to its particles' volume; 0 = off.");
+  return b;
+}
+
+LiquidDomain LiquidStage::domainOf(const LiquidSettings& s) {
+  LiquidDomain d;
+  d.min = s.domainMin;
+  d.h = s.spacing;
+  const glm::vec3 extent = (s.domainMax - s.domainMin) / s.spacing;
+  d.nx = std::max(1, int(std::lround(extent.x)));
+  d.ny = std::max(1, int(std::lround(extent.y)));
+  d.nz = std::max(1, int(std::lround(extent.z)));
+  return d;
+}
+
+void LiquidStage::validate(const ParameterSet& p, const std::string& file) {
+  const LiquidSettings s = bindings().read(p);
+  if (!s.enabled) return;
+  const glm::vec3 extent = (s.domainMax - s.domainMin) / s.spacing;
+  if (!(extent.x >= 2.0f && extent.y >= 2.0f && extent.z >= 1.0f))
+    throw InputError(
+        describe(file, "parameters.liquid.domain_max",
+                 "must exceed liquid.domain_min by at least two cells of liquid.spacing in x and "
+                 "y and one in z"),
+        {"liquid.domain_min", "liquid.domain_max", "liquid.spacing"});
+  const double cells = double(extent.x) * double(extent.y) * double(extent.z);
+  if (cells > kMaxLiquidCells)
+    throw InputError(describe(file, "parameters.liquid.spacing",
+                              "makes " + std::to_string(std::llround(cells)) + " liquid cells (at most " +
+                                  std::to_string(std::llround(kMaxLiquidCells)) + "); increase it"),
+                     {"liquid.spacing"});
+  const VorticitySettings air = VorticitySource::bindings().read(p);
+  if (!(double(air.ambientDensity) <= 0.01 * double(s.density)))
+    throw InputError(describe(file, "parameters.fluid.ambient_density",
+                              "must be at most 1/100 of liquid.density (" + std::to_string(s.density) +
+                                  " kg/m^3) for a free-surface liquid: the air is modelled as a void"),
+                     {"fluid.ambient_density", "liquid.density"});
+}
+
+void LiquidStage::configure(const ParameterSet& p) {
+  settings_ = bindings().read(p);
+  const IntegratorSettings time = IntegrateStage::bindings().read(p);
+  maxDt_ = time.dt;
+  cfl_ = time.cfl > 0.0 ? time.cfl : 1.0;
+  flip_.density = settings_.density;
+  flip_.surfaceTension = settings_.surfaceTension;
+  flip_.flipRatio = settings_.flipRatio;
+  flip_.gravity = VorticitySource::bindings().read(p).gravity;
+  flip_.tolerance = settings_.tolerance;
+  flip_.maxIterations = settings_.maxIterations;
+  flip_.volumeRate = settings_.volumeRate;
+}
+
+void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid) {
+  solver_.setDomain(domain, solid);
+}
+
+void LiquidStage::run(SimState& state, StepContext& context) {
+  Vortons& v = state.vortons;
+  state.velocity.resize(v.size(), glm::vec3(0.0f));
+  const double dt = std::min(maxDt_, solver_.stableStep(state.velocity, cfl_, flip_));
+  context.dt = dt;
+  const double target = std::accumulate(v.volume.begin(), v.volume.end(), 0.0);
+  state.stats.liquid = solver_.step(v.position, state.velocity, v.volume, v.vorticity, state.sdf, target,
+                                    state.stats.liquidVolume, float(dt), flip_, context.profiler);
+  checkFinite(v.position, "liquid", state.stats.step + 1);
+  checkFinite(state.velocity, "liquid", state.stats.step + 1);
+  state.gradient.clear();
+  state.stats.step += 1;
+  state.stats.time += dt;
+  state.stats.dt = dt;
+}
+
+}  // namespace eddy
