@@ -297,7 +297,9 @@ nlohmann::json World::statsJson() const {
                    {"pressure_iterations", l.iterations},
                    {"pressure_residual", l.residual},
                    {"max_speed", l.maxSpeed},
-                   {"max_curvature", l.maxCurvature}};
+                   {"max_curvature", l.maxCurvature},
+                   {"max_compression", l.maxCompression},
+                   {"relax_iterations", l.densityIterations}};
   }
   if (!bodies_.empty()) {
     nlohmann::json bodies = nlohmann::json::array();

@@ -5,11 +5,11 @@ add_subdirectory(neighbors)
 add_subdirectory(surface)
 eddy_add_test(sim_tests SOURCES splat_test.cpp world_test.cpp emitters_test.cpp operations_test.cpp health_test.cpp
               checkpoint_test.cpp thermo/thermo_test.cpp bodies/walls_test.cpp bodies/bodies_test.cpp
-              bodies/mesh_test.cpp bodies/body_heat_test.cpp
+              bodies/mesh_test.cpp bodies/body_heat_test.cpp liquid/liquid_test.cpp
               LIBS eddy_sim)
 
 # Long physics runs (a minute or less each): labelled so a sanitizer build may leave them out.
-add_executable(stability_tests stability_test.cpp bodies/bodies_physics_test.cpp)
+add_executable(stability_tests stability_test.cpp bodies/bodies_physics_test.cpp liquid/liquid_physics_test.cpp)
 target_link_libraries(stability_tests PRIVATE eddy_sim GTest::gtest_main)
 eddy_module_root(stability_tests tests PRIVATE)
 target_compile_definitions(stability_tests PRIVATE EDDY_ASSET_DIR="${EDDY_ASSET_DIR}")

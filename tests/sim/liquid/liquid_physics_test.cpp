@@ -1,0 +1,188 @@
+// The free-surface liquid's long runs (the physics label): Martin & Moyce's dam break, its volume over 10 s,
+// Rayleigh's drop oscillation and the Young-Laplace rest of a drop.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/archive.h"
+#include "engine/error.h"
+#include "engine/scene.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+SceneFile parse(const std::string& text, const std::string& name = "liquid.json") {
+  return parseScene(text, name);
+}
+
+// A scene of one liquid box region in a closed box, with the given extra parameters (a JSON fragment).
+std::string boxScene(const std::string& domainMax, const std::string& regionMax, double h,
+                     const std::string& extra = "") {
+  return R"({"version": 1, "name": "liquid", "parameters": {"liquid.model": "flip", "liquid.spacing": )" +
+         std::to_string(h) + R"(, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": )" + domainMax +
+         R"(, "fluid.ambient_density": 1.2, "time.cfl": 1.0)" + extra +
+         R"(}, "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": )" + regionMax + "}]}";
+}
+
+[[maybe_unused]] float maxSpeed(const World& w) {
+  float m = 0.0f;
+  for (const glm::vec3& u : w.velocity()) m = std::max(m, glm::length(u));
+  return m;
+}
+
+// The free surface's height above each (x, z) column of the SDF grid: the topmost sign change, linearly
+// interpolated.
+[[maybe_unused]] std::vector<float> surfaceHeights(const UniformGrid<float>& sdf) {
+  std::vector<float> heights;
+  for (int k = 0; k < sdf.nz(); ++k)
+    for (int i = 0; i < sdf.nx(); ++i)
+      for (int j = sdf.ny() - 2; j >= 0; --j) {
+        const float a = sdf.at(i, j, k), b = sdf.at(i, j + 1, k);
+        if (a < 0.0f && b >= 0.0f) {
+          heights.push_back(sdf.position(i, j, k).y + sdf.spacing() * a / (a - b));
+          break;
+        }
+      }
+  return heights;
+}
+
+// Martin & Moyce (1952), a column of width a and height 2a: the surge front Z = x / a at T = t sqrt(2 g / a).
+// An ideal fluid runs ahead of the experiment's front, which lags from the gate's removal and from the
+// floor's friction on the thin toe (neither is in the model): Eddy's front is within 10% at the first
+// point, and ahead by at most 22% later, converged (the same front at a/16 and a/32). Ritter's ideal
+// shallow-water front speed 2 sqrt(g 2a), dZ/dT = 2, bounds its speed.
+TEST(Liquid, DamBreakFrontAgainstMartinAndMoyce) {
+  const double a = 0.1, h = a / 16.0, g = 9.81;
+  World w;
+  w.load(parse(boxScene("[0.6, 0.25, " + std::to_string(2 * h) + "]",
+                        "[0.1, 0.2, " + std::to_string(2 * h) + "]", h, R"(, "time.dt": 0.002)")));
+  const double ref[][2] = {{0.41, 1.11}, {0.84, 1.22}, {1.19, 1.44}, {1.43, 1.67}, {1.63, 1.89},
+                           {1.83, 2.11}, {1.98, 2.33}, {2.20, 2.56}, {2.32, 2.78}, {2.51, 3.00},
+                           {2.65, 3.22}, {2.83, 3.44}, {2.98, 3.67}};
+  std::vector<double> T{0.0}, Z{a / a};
+  while (T.back() < 3.05) {
+    w.step();
+    std::vector<float> x;
+    for (const glm::vec3& p : w.vortons().position) x.push_back(p.x);
+    std::nth_element(x.begin(), x.end() - 3, x.end());
+    T.push_back(w.stats().time * std::sqrt(2 * g / a));
+    Z.push_back(*(x.end() - 3) / a);
+  }
+  double worst = 0.0;
+  for (const auto& r : ref) {
+    const std::size_t i = std::size_t(std::lower_bound(T.begin(), T.end(), r[0]) - T.begin());
+    const double f = (r[0] - T[i - 1]) / (T[i] - T[i - 1]);
+    const double z = Z[i - 1] + f * (Z[i] - Z[i - 1]);
+    const double error = (z - r[1]) / r[1];
+    std::printf("dam break T = %.2f: Z = %.3f, Martin & Moyce %.2f (%+.1f%%)\n", r[0], z, r[1], 100 * error);
+    worst = std::max(worst, std::abs(error));
+    if (r[0] < 0.5) {
+      EXPECT_LE(std::abs(error), 0.10);
+    } else {
+      EXPECT_GE(error, 0.0);
+      EXPECT_LE(error, 0.22);
+    }
+  }
+  for (std::size_t i = 10; i < T.size(); i += 10) EXPECT_LE((Z[i] - Z[i - 10]) / (T[i] - T[i - 10]), 2.0);
+  std::printf("dam break: worst front error %.1f%% at T <= 3\n", 100 * worst);
+}
+
+// Volume: the liquid inside the SDF over 10 s of a dam break, net within 1%. Thin sheets of the splash
+// (under half a cell) fall below the surface threshold for a while: the largest dip is reported and held.
+TEST(Liquid, DamBreakKeepsItsVolume) {
+  const double a = 0.1, h = a / 16.0;
+  World w;
+  w.load(parse(boxScene("[0.6, 0.25, " + std::to_string(2 * h) + "]",
+                        "[0.1, 0.2, " + std::to_string(2 * h) + "]", h, R"(, "time.dt": 0.005)")));
+  const double v0 = w.stats().liquidVolume;
+  double worst = 0.0;
+  while (w.stats().time < 10.0 - 1e-9) {
+    w.step();
+    worst = std::max(worst, std::abs(w.stats().liquidVolume / v0 - 1.0));
+  }
+  const double net = w.stats().liquidVolume / v0 - 1.0;
+  std::printf("dam break volume over %.1f s (%lld steps): net %+.2f%%, largest excursion %.2f%%\n",
+              w.stats().time, static_cast<long long>(w.stats().step), 100 * net, 100 * worst);
+  EXPECT_LE(std::abs(net), 0.01);
+  EXPECT_LE(worst, 0.04);
+}
+
+// The l = 2 oscillation of a drop in zero gravity (wobbling-drop): Rayleigh's omega^2 = 8 sigma / (rho R^3)
+// with the outer fluid's correction 24 sigma / (R^3 (3 rho + 2 rho_o)); the period within 10%, and the
+// amplitude decays.
+TEST(Liquid, WobblingDropHasRayleighsPeriod) {
+  World w;
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/wobbling-drop.json"));
+  const double sigma = 0.07, rho = 1000.0, rhoOut = 1.2, R = 0.01;
+  const double period = 2 * std::numbers::pi / std::sqrt(24 * sigma / (R * R * R * (3 * rho + 2 * rhoOut)));
+  // The drop's elongation: its second moment along y less that across.
+  auto elongation = [&] {
+    const Vortons& v = w.vortons();
+    glm::dvec3 c(0.0), m(0.0);
+    for (const glm::vec3& p : v.position) c += glm::dvec3(p);
+    c /= double(v.size());
+    for (const glm::vec3& p : v.position) {
+      const glm::dvec3 d = glm::dvec3(p) - c;
+      m += d * d;
+    }
+    return (m.y - 0.5 * (m.x + m.z)) / double(v.size());
+  };
+  std::vector<double> t{0.0}, q{elongation()}, crossings, peaks;
+  while (t.back() < 2.6 * period) {
+    w.step();
+    t.push_back(w.stats().time);
+    q.push_back(elongation());
+    const std::size_t n = q.size();
+    if ((q[n - 2] > 0.0) != (q[n - 1] > 0.0))
+      crossings.push_back(t[n - 2] + (t[n - 1] - t[n - 2]) * q[n - 2] / (q[n - 2] - q[n - 1]));
+    if (n >= 3 && std::abs(q[n - 2]) > std::abs(q[n - 3]) && std::abs(q[n - 2]) >= std::abs(q[n - 1]))
+      peaks.push_back(std::abs(q[n - 2]));
+  }
+  ASSERT_GE(crossings.size(), 4u);
+  const double measured = 2.0 * (crossings.back() - crossings.front()) / double(crossings.size() - 1);
+  std::printf("wobbling drop: period %.4f s, Rayleigh %.4f s (%+.1f%%); elongation %.3e at release, peaks",
+              measured, period, 100 * (measured / period - 1), q.front());
+  for (double p : peaks) std::printf(" %.3e", p);
+  std::printf("\n");
+  EXPECT_NEAR(measured / period, 1.0, 0.10);
+  ASSERT_GE(peaks.size(), 3u);
+  EXPECT_LT(peaks.back(), q.front());
+}
+
+// A spherical drop with surface tension and no gravity is at rest (Young-Laplace). The currents the
+// particles' bumpy surface drives are measured against the capillary speed sqrt(sigma / (rho R)).
+TEST(Liquid, SphericalDropStaysNearRest) {
+  const SceneFile scene = parse(R"({"version": 1, "name": "drop", "parameters": {"liquid.model": "flip",
+    "liquid.spacing": 0.00125, "liquid.domain_min": [-0.02, -0.02, -0.02], "liquid.domain_max": [0.02, 0.02, 0.02],
+    "liquid.surface_tension": 0.07, "fluid.gravity": [0, 0, 0], "fluid.ambient_density": 1.2, "time.dt": 0.002},
+    "emitters": [{"type": "liquid_ball", "center": [0, 0, 0], "radius": 0.01}]})");
+  World w;
+  w.load(scene);
+  while (w.stats().time < 0.3) w.step();
+  double energy = 0.0, mass = 0.0;
+  for (std::size_t i = 0; i < w.vortons().size(); ++i) {
+    const double m = 1000.0 * w.vortons().volume[i];
+    mass += m;
+    energy += 0.5 * m * glm::dot(w.velocity()[i], w.velocity()[i]);
+  }
+  const double capillary = std::sqrt(0.07 / (1000.0 * 0.01));
+  const double rms = std::sqrt(2 * energy / mass);
+  std::printf(
+      "drop at rest after %.2f s: rms speed %.2e m/s = %.2e of the capillary speed, max %.2e of it, "
+      "volume %.4e m^3 (sphere %.4e)\n",
+      w.stats().time, rms, rms / capillary, maxSpeed(w) / capillary, w.stats().liquidVolume,
+      4.0 / 3.0 * std::numbers::pi * 1e-6);
+  EXPECT_LE(rms / capillary, 0.05);
+  EXPECT_NEAR(w.stats().liquidVolume / (4.0 / 3.0 * std::numbers::pi * 1e-6), 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace eddy

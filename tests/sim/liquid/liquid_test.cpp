@@ -1,0 +1,156 @@
+// The free-surface liquid (liquid.model = flip): hydrostatic rest, a checkpoint resumed bitwise, its pipeline
+// and the input errors its scene fields give. The long runs are in liquid_physics_test.cpp.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/archive.h"
+#include "engine/error.h"
+#include "engine/scene.h"
+#include "sim/world.h"
+
+namespace eddy {
+namespace {
+
+SceneFile parse(const std::string& text, const std::string& name = "liquid.json") {
+  return parseScene(text, name);
+}
+
+// A scene of one liquid box region in a closed box, with the given extra parameters (a JSON fragment).
+std::string boxScene(const std::string& domainMax, const std::string& regionMax, double h,
+                     const std::string& extra = "") {
+  return R"({"version": 1, "name": "liquid", "parameters": {"liquid.model": "flip", "liquid.spacing": )" +
+         std::to_string(h) + R"(, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": )" + domainMax +
+         R"(, "fluid.ambient_density": 1.2, "time.cfl": 1.0)" + extra +
+         R"(}, "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": )" + regionMax + "}]}";
+}
+
+float maxSpeed(const World& w) {
+  float m = 0.0f;
+  for (const glm::vec3& u : w.velocity()) m = std::max(m, glm::length(u));
+  return m;
+}
+
+// The free surface's height above each (x, z) column of the SDF grid: the topmost sign change, linearly
+// interpolated.
+std::vector<float> surfaceHeights(const UniformGrid<float>& sdf) {
+  std::vector<float> heights;
+  for (int k = 0; k < sdf.nz(); ++k)
+    for (int i = 0; i < sdf.nx(); ++i)
+      for (int j = sdf.ny() - 2; j >= 0; --j) {
+        const float a = sdf.at(i, j, k), b = sdf.at(i, j + 1, k);
+        if (a < 0.0f && b >= 0.0f) {
+          heights.push_back(sdf.position(i, j, k).y + sdf.spacing() * a / (a - b));
+          break;
+        }
+      }
+  return heights;
+}
+
+// Still water: after 2 s the water is still (max speed <= 1e-3 sqrt(g H)) and its surface flat (its height
+// varies by <= 0.1 h over the tank).
+TEST(Liquid, StillWaterStaysStillAndFlat) {
+  const double h = 0.025, depth = 0.2;
+  World w;
+  w.load(parse(boxScene("[0.4, 0.3, 0.2]", "[0.4, 0.2, 0.2]", h, R"(, "time.dt": 0.01)")));
+  while (w.stats().time < 2.0 - 1e-9) w.step();
+  const float speed = maxSpeed(w);
+  const std::vector<float> heights = surfaceHeights(w.sdf());
+  ASSERT_FALSE(heights.empty());
+  const auto [lo, hi] = std::minmax_element(heights.begin(), heights.end());
+  const double bound = 1e-3 * std::sqrt(9.81 * depth);
+  std::printf(
+      "still water after %.2f s: max speed %.3e m/s (bound %.3e), surface %.5f..%.5f m (depth %.3f, "
+      "variation %.2e h)\n",
+      w.stats().time, speed, bound, *lo, *hi, depth, (*hi - *lo) / h);
+  EXPECT_LE(speed, bound);
+  EXPECT_LE(*hi - *lo, 0.1 * h);
+  EXPECT_NEAR(0.5 * (*lo + *hi), depth, 0.1 * h);
+}
+
+TEST(Liquid, CheckpointResumesBitwise) {
+  const SceneFile scene =
+      parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "time.dt": 0.005)"));
+  World a;
+  a.load(scene);
+  for (int n = 0; n < 10; ++n) a.step();
+  ArchiveWriter out;
+  a.writeState(out);
+  World b;
+  b.load(scene);
+  ArchiveReader in(out.bytes(), "state.ckpt");
+  b.readState(in);
+  for (int n = 0; n < 10; ++n) {
+    a.step();
+    b.step();
+  }
+  ASSERT_EQ(a.vortons().size(), b.vortons().size());
+  EXPECT_EQ(a.statsJson()["kinetic_energy"], b.statsJson()["kinetic_energy"]);
+  for (std::size_t i = 0; i < a.vortons().size(); ++i) {
+    ASSERT_EQ(a.vortons().position[i], b.vortons().position[i]) << i;
+    ASSERT_EQ(a.velocity()[i], b.velocity()[i]) << i;
+  }
+  EXPECT_GT(maxSpeed(a), 0.1f);
+}
+
+TEST(Liquid, LiquidSceneHasItsOwnPipeline) {
+  World w;
+  w.load(parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02)));
+  EXPECT_TRUE(w.isLiquid());
+  EXPECT_EQ(w.pipeline(), (std::vector<std::string>{"liquid", "surface", "diagnostics", "health"}));
+  w.step();
+  const nlohmann::json j = w.statsJson();
+  EXPECT_TRUE(j.contains("liquid"));
+  for (const char* row : {"transfer", "pressure", "advect", "relax", "splat", "identify", "eikonal"})
+    EXPECT_TRUE(j["stage_ms"].contains(row)) << row;
+}
+
+// Bad input: exit 2 (InputError) naming the file and field.
+void expectInputError(const std::string& text, const std::string& field) {
+  World w;
+  try {
+    w.load(parse(text, "bad.json"));
+    ADD_FAILURE() << "no error for " << field;
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.json"), std::string::npos) << what;
+    EXPECT_NE(what.find(field), std::string::npos) << what;
+  }
+}
+
+TEST(Liquid, BadInputNamesTheFileAndField) {
+  expectInputError(
+      boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "liquid.surface_tension": -0.1)"),
+      "liquid.surface_tension");
+  expectInputError(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "fluid.ambient_density": 100)"),
+                   "fluid.ambient_density");
+  expectInputError(boxScene("[0.3, 0.2, 0.1]", "[0.5, 0.15, 0.1]", 0.02), "emitters[0].max");
+  expectInputError(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "liquid.spacing": 0.00001)"),
+                   "liquid.spacing");
+  // A liquid emitter without the liquid model, and a gas emitter in a liquid scene.
+  expectInputError(R"({"version": 1, "name": "x", "emitters": [{"type": "liquid_box", "min": [0, 0, 0],
+    "max": [0.1, 0.1, 0.1]}]})",
+                   "emitters[0].type");
+  expectInputError(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1,
+    "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.4, 0.4]}, "emitters": [{"type": "density_ball",
+    "center": [0.2, 0.2, 0.2], "radius": 0.1, "density_excess": 100, "spacing": 0.05}]})",
+      "emitters[0].type");
+  // A region that lies wholly inside a solid.
+  expectInputError(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1,
+    "liquid.spacing": 0.05, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.4, 0.4]},
+    "bodies": [{"type": "box", "position": [0.2, 0.2, 0.2], "half_extents": [0.15, 0.15, 0.15]}],
+    "emitters": [{"type": "liquid_ball", "center": [0.2, 0.2, 0.2], "radius": 0.1}]})",
+      "emitters[0].radius");
+}
+
+}  // namespace
+}  // namespace eddy
