@@ -150,8 +150,93 @@ glm::vec3 FlipSolver::velocity(const std::vector<float>* field, const glm::vec3&
   return {sample(0, field[0], x), sample(1, field[1], x), sample(2, field[2], x)};
 }
 
+void FlipSolver::sortBySlab(std::span<const glm::vec3> x) {
+  const int nz = domain_.nz;
+  slabStart_.assign(std::size_t(nz) + 1, 0);
+  slabOf_.resize(x.size());
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    const int k = std::clamp(int(std::floor((x[p].z - domain_.min.z) / domain_.h)), 0, nz - 1);
+    slabOf_[p] = k;
+    ++slabStart_[std::size_t(k) + 1];
+  }
+  for (int k = 0; k < nz; ++k) slabStart_[std::size_t(k) + 1] += slabStart_[std::size_t(k)];
+  order_.resize(x.size());
+  std::vector<std::uint32_t> next(slabStart_.begin(), slabStart_.end() - 1);
+  for (std::size_t p = 0; p < x.size(); ++p) order_[next[std::size_t(slabOf_[p])]++] = std::uint32_t(p);
+}
+
+// f(k, begin, end) for the particles (order_[begin, end)) of each z-slab k of cells. A particle's trilinear
+// stencil, on faces or on cell centres, reaches the slabs k-1..k+1 only, so slabs three apart never write
+// the same values: the slabs of one residue mod 3 run in parallel, the three residues in turn, and every
+// value's sum has the same order at any thread count.
+template <typename F>
+void FlipSolver::forSlabs(F&& f) const {
+  const int nz = domain_.nz;
+  for (int colour = 0; colour < 3; ++colour) {
+    parallel::forEach(0, std::size_t((nz - colour + 2) / 3), [&](std::size_t s) {
+      const int k = colour + 3 * int(s);
+      if (k < nz) f(slabStart_[std::size_t(k)], slabStart_[std::size_t(k) + 1]);
+    });
+  }
+}
+
+// The curl of the projected field at the cell centres, by central differences of the cell-centred
+// velocity (one-sided at the box's faces).
+void FlipSolver::computeCurl() {
+  const LiquidDomain& d = domain_;
+  curl_.resize(d.cells());
+  auto centre = [&](int a, int i, int j, int k) {
+    i = std::clamp(i, 0, d.nx - 1);
+    j = std::clamp(j, 0, d.ny - 1);
+    k = std::clamp(k, 0, d.nz - 1);
+    const std::size_t fx = std::size_t(d.nx + (a == 0)), fy = std::size_t(d.ny + (a == 1));
+    const std::size_t lo = std::size_t(i) + fx * (std::size_t(j) + fy * std::size_t(k));
+    const std::size_t step = a == 0 ? 1 : a == 1 ? fx : fx * fy;
+    return 0.5f * (vel_[a][lo] + vel_[a][lo + step]);
+  };
+  parallel::forEach(0, std::size_t(d.nz), [&](std::size_t kk) {
+    const int k = int(kk);
+    for (int j = 0; j < d.ny; ++j)
+      for (int i = 0; i < d.nx; ++i) {
+        auto diff = [&](int a, int b) {  // d u_a / d x_b
+          int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          const int n[3] = {d.nx, d.ny, d.nz};
+          lo[b] = std::max(lo[b] - 1, 0);
+          hi[b] = std::min(hi[b] + 1, n[b] - 1);
+          const int span = hi[b] - lo[b];
+          if (span == 0) return 0.0f;
+          return (centre(a, hi[0], hi[1], hi[2]) - centre(a, lo[0], lo[1], lo[2])) / (float(span) * d.h);
+        };
+        curl_[cell(i, j, k)] =
+            glm::vec3(diff(2, 1) - diff(1, 2), diff(0, 2) - diff(2, 0), diff(1, 0) - diff(0, 1));
+      }
+  });
+}
+
+glm::vec3 FlipSolver::sampleCells(const std::vector<glm::vec3>& field, const glm::vec3& x) const {
+  const LiquidDomain& d = domain_;
+  const glm::vec3 q = (x - d.min) / d.h - glm::vec3(0.5f);
+  const int n[3] = {d.nx, d.ny, d.nz};
+  int i0[3];
+  float f[3];
+  for (int a = 0; a < 3; ++a) {
+    const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
+    i0[a] = int(std::floor(c));
+    f[a] = c - float(i0[a]);
+  }
+  glm::vec3 v(0.0f);
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+        v += w * field[cell(i0[0] + dx, i0[1] + dy, i0[2] + dz)];
+      }
+  return v;
+}
+
 void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u) {
   const float h = domain_.h;
+  sortBySlab(x);
   for (int a = 0; a < 3; ++a) {
     const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
     const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
@@ -159,33 +244,36 @@ void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const g
     std::vector<float>& weight = weight_[a];
     std::fill(sum.begin(), sum.end(), 0.0f);
     std::fill(weight.begin(), weight.end(), 0.0f);
-    for (std::size_t p = 0; p < x.size(); ++p) {
-      int i0[3];
-      float f[3];
-      bool inside = true;
-      for (int b = 0; b < 3; ++b) {
-        const float q = (x[p][b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
-        const float c = std::clamp(q, 0.0f, float(n[b] - 1) - 1e-4f);
-        i0[b] = int(std::floor(c));
-        f[b] = c - float(i0[b]);
-        inside = inside && n[b] > 1;
+    forSlabs([&](std::uint32_t begin, std::uint32_t end) {
+      for (std::uint32_t o = begin; o < end; ++o) {
+        const std::uint32_t p = order_[o];
+        int i0[3];
+        float f[3];
+        for (int b = 0; b < 3; ++b) {
+          const float q = (x[p][b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
+          const float c = std::clamp(q, 0.0f, float(n[b] - 1) - 1e-4f);
+          i0[b] = int(std::floor(c));
+          f[b] = c - float(i0[b]);
+        }
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+            for (int dx = 0; dx < 2; ++dx) {
+              const float w =
+                  (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+              const std::size_t id =
+                  std::size_t(i0[0] + dx) + sx * (std::size_t(i0[1] + dy) + sy * std::size_t(i0[2] + dz));
+              sum[id] += w * u[p][a];
+              weight[id] += w;
+            }
       }
-      if (!inside) continue;
-      for (int dz = 0; dz < 2; ++dz)
-        for (int dy = 0; dy < 2; ++dy)
-          for (int dx = 0; dx < 2; ++dx) {
-            const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
-            const std::size_t id =
-                std::size_t(i0[0] + dx) + sx * (std::size_t(i0[1] + dy) + sy * std::size_t(i0[2] + dz));
-            sum[id] += w * u[p][a];
-            weight[id] += w;
-          }
-    }
+    });
     std::vector<char>& valid = valid_[a];
-    for (std::size_t id = 0; id < sum.size(); ++id) {
-      valid[id] = weight[id] > 1e-6f;
-      sum[id] = valid[id] ? sum[id] / weight[id] : 0.0f;
-    }
+    parallel::forRange(0, sum.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t id = b; id < e; ++id) {
+        valid[id] = weight[id] > 1e-6f;
+        sum[id] = valid[id] ? sum[id] / weight[id] : 0.0f;
+      }
+    });
     extrapolate(a, sum, valid, kExtrapolationLayers);
   }
 }
@@ -578,25 +666,27 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
   if (m == 0 || !(s.densityRelaxation > 0.0f)) return;
   const float h = d.h;
   fill_.assign(d.cells(), 0.0f);
-  for (std::size_t p = 0; p < x.size(); ++p) {
-    const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
-    int i0[3];
-    float f[3];
+  sortBySlab(x);
+  forSlabs([&](std::uint32_t begin, std::uint32_t end) {
     const int n[3] = {d.nx, d.ny, d.nz};
-    for (int a = 0; a < 3; ++a) {
-      const float c = std::clamp(q[a], 0.0f, float(n[a] - 1));
-      i0[a] = std::min(int(std::floor(c)), std::max(n[a] - 2, 0));
-      f[a] = n[a] > 1 ? c - float(i0[a]) : 0.0f;
+    for (std::uint32_t o = begin; o < end; ++o) {
+      const std::uint32_t p = order_[o];
+      const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
+      int i0[3];
+      float f[3];
+      for (int a = 0; a < 3; ++a) {
+        const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
+        i0[a] = int(std::floor(c));
+        f[a] = c - float(i0[a]);
+      }
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+            fill_[cell(i0[0] + dx, i0[1] + dy, i0[2] + dz)] += w * vol[p];
+          }
     }
-    for (int dz = 0; dz < 2; ++dz)
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) {
-          const int ii = std::min(i0[0] + dx, n[0] - 1), jj = std::min(i0[1] + dy, n[1] - 1),
-                    kk = std::min(i0[2] + dz, n[2] - 1);
-          const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
-          fill_[cell(ii, jj, kk)] += w * vol[p];
-        }
-  }
+  });
   const float cellVolume = h * h * h;
   double worst = 0.0;
   for (std::size_t r = 0; r < m; ++r) {
@@ -619,7 +709,10 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
   stats.maxCompression = float(worst);
   solution_.assign(m, 0.0);
   double residual = 0.0;
-  stats.densityIterations = solve(rhs_, solution_, s, residual);
+  // A positional correction needs no more than three digits.
+  FlipSettings loose = s;
+  loose.tolerance = std::max(s.tolerance, 1e-3);
+  stats.densityIterations = solve(rhs_, solution_, loose, residual);
   std::fill(pressure_.begin(), pressure_.end(), 0.0f);
   for (std::size_t r = 0; r < m; ++r) pressure_[cells_[r]] = float(solution_[r]);
   // Face displacements (old_ is free after the transfer back), extrapolated past the liquid.
@@ -691,20 +784,14 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
   {
     auto transferScope = profiler.scope("transfer");
     // Grid -> particles: FLIP's change of the grid velocity, blended with PIC's interpolated velocity.
-    const float alpha = s.flipRatio, e = 0.5f * domain_.h;
+    const float alpha = s.flipRatio;
+    computeCurl();
     parallel::forEach(
         0, x.size(),
         [&](std::size_t p) {
           const glm::vec3 unew = velocity(vel_, x[p]), uold = velocity(old_, x[p]);
           u[p] = alpha * (u[p] + unew - uold) + (1.0f - alpha) * unew;
-          auto comp = [&](int a, int b, float sign) {
-            glm::vec3 d(0.0f);
-            d[b] = e * sign;
-            return sample(a, vel_[a], x[p] + d);
-          };
-          omega[p] = glm::vec3((comp(2, 1, 1) - comp(2, 1, -1) - comp(1, 2, 1) + comp(1, 2, -1)) / (2 * e),
-                               (comp(0, 2, 1) - comp(0, 2, -1) - comp(2, 0, 1) + comp(2, 0, -1)) / (2 * e),
-                               (comp(1, 0, 1) - comp(1, 0, -1) - comp(0, 1, 1) + comp(0, 1, -1)) / (2 * e));
+          omega[p] = sampleCells(curl_, x[p]);
         },
         256);
   }

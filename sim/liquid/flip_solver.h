@@ -96,6 +96,11 @@ class FlipSolver {
            std::size_t(domain_.nx) * (std::size_t(j) + std::size_t(domain_.ny) * std::size_t(k));
   }
   void particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u);
+  void sortBySlab(std::span<const glm::vec3> x);
+  void computeCurl();
+  glm::vec3 sampleCells(const std::vector<glm::vec3>& field, const glm::vec3& x) const;
+  template <typename F>
+  void forSlabs(F&& f) const;
   void classify(const UniformGrid<float>& surface);
   void curvature(const FlipSettings& s, float dt);
   void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
@@ -122,8 +127,11 @@ class FlipSolver {
   std::vector<float> pressure_;            // p dt / (rho h), m/s
   std::vector<std::int32_t> row_;          // liquid cell -> unknown, or -1
   std::array<std::vector<std::int32_t>, 3> minus_, plus_;  // an unknown's neighbours' unknowns, or -1
-  std::vector<float> fill_;         // particle volume deposited at each cell centre (m^3)
-  std::vector<std::size_t> cells_;  // unknown -> cell
+  std::vector<float> fill_;                       // particle volume deposited at each cell centre (m^3)
+  std::vector<glm::vec3> curl_;                   // the projected field's curl at the cell centres (1/s)
+  std::vector<int> slabOf_;                       // each particle's z-slab of cells
+  std::vector<std::uint32_t> slabStart_, order_;  // the particles sorted by slab
+  std::vector<std::size_t> cells_;                // unknown -> cell
   std::vector<double> diag_, rhs_, precon_, r_, z_, s_, q_, solution_;
   std::vector<float> off_[3];  // -A between an unknown and its + neighbour along each axis
 };

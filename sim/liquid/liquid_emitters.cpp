@@ -51,7 +51,7 @@ void emitLiquid(const nlohmann::json& emitters, const std::string& file, const L
     const glm::vec3 u0 = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");
     const float jitter = float(r.number("jitter", 0.0, 0.5, 0.0));
     r.finish();
-    const float slack = 1e-4f * d.h;
+    const float slack = 0.5f * d.h;  // the box's faces are snapped to whole cells
     for (int a = 0; a < 3; ++a) {
       if (rmin[a] < lo[a] - slack || rmax[a] > hi[a] + slack) {
         throw InputError(

@@ -3,6 +3,7 @@
 //   mm, tracers, threads, x100 = poisson velocity.grid_factor (h / delta) or treecode velocity.theta in
 //   hundredths, 0 = the default)
 // Stage counters (ms) are means over the timed steps only.
+#include <cstdio>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -134,10 +135,12 @@ BENCHMARK(BM_ThermalScalars)
 // rest (splat, identify, eikonal, diagnostics, health).
 void BM_LiquidDamBreak(benchmark::State& state) {
   eddy::parallel::setThreadCount(int(state.range(1)));
-  const double h = 1.0 / double(state.range(0));
+  char h[32];
+  std::snprintf(h, sizeof h, "%.17g", 1.0 / double(state.range(0)));
   eddy::World w;
+  w.setBudget({std::size_t(8) << 20, std::size_t(1) << 20});
   w.load(eddy::parseScene(R"({"version": 1, "parameters": {"liquid.model": "flip", "liquid.spacing": )" +
-                              std::to_string(h) +
+                              std::string(h) +
                               R"(, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [1, 1, 1],
       "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0},
     "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.25, 0.5, 1]}]})",
