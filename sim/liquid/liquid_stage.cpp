@@ -44,7 +44,13 @@ const ParameterBindings<LiquidSettings>& LiquidStage::bindings() {
                    "Pressure solve: the most conjugate-gradient iterations.")
           .real("liquid.volume_rate", &S::volumeRate, 0.0, 100.0, "1/s",
                 "Volume control: a divergence of this rate times the relative volume error drives the "
-                "liquid's volume (inside its surface) back to its particles' volume; 0 = off.");
+                "liquid's volume (inside its surface) back to its particles' volume; 0 = off.")
+          .integer("liquid.curvature_smoothing", &S::curvatureSmoothing, 0, 8, "passes",
+                   "Binomial filter passes over the SDF before its curvature is taken: each damps the "
+                   "particles' grid-scale bumps fourfold and moves a sphere's surface by h^2 / (2 R).")
+          .real("liquid.density_relaxation", &S::densityRelaxation, 0.0, 1.0, "",
+                "Fraction of the particles' bunching undone each step by moving them apart (keeps the "
+                "liquid's volume; 0 = off).");
   return b;
 }
 
@@ -95,6 +101,8 @@ void LiquidStage::configure(const ParameterSet& p) {
   flip_.tolerance = settings_.tolerance;
   flip_.maxIterations = settings_.maxIterations;
   flip_.volumeRate = settings_.volumeRate;
+  flip_.curvatureSmoothing = settings_.curvatureSmoothing;
+  flip_.densityRelaxation = settings_.densityRelaxation;
 }
 
 void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid) {

@@ -29,6 +29,8 @@ struct LiquidSettings {
   double tolerance = 1e-6;
   int maxIterations = 500;
   float volumeRate = 0.0f;
+  int curvatureSmoothing = 2;
+  float densityRelaxation = 1.0f;
 };
 
 class LiquidStage final : public Stage {
