@@ -20,7 +20,7 @@
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
 #include "sim/diagnostics.h"
-#include "sim/liquid/flip_solver.h"
+#include "sim/liquid/flip_stats.h"
 #include "sim/surface/liquid_surface.h"
 #include "sim/thermo/thermo.h"
 #include "sim/vortons.h"

@@ -89,6 +89,15 @@ void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float
     });
   }
   const std::size_t cells = domain.cells();
+  solidCentre_.assign(cells, 1e30f);
+  if (solid) {
+    parallel::forEach(0, std::size_t(nz), [&](std::size_t k) {
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i)
+          solidCentre_[std::size_t(i) + std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * k)] =
+              solid(domain.cellCentre(i, j, int(k)));
+    });
+  }
   phi_.assign(cells, 1.0f);
   kappa_.assign(cells, 0.0f);
   pressure_.assign(cells, 0.0f);
@@ -417,6 +426,29 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
         row_[cell(i, j, k)] = std::int32_t(cells_.size());
         cells_.push_back(cell(i, j, k));
       }
+  // The faces the liquid flows through this step: open ones, less those between a liquid cell and an empty
+  // cell whose centre lies inside a body. Such a cell is the wall's side of a cut face, not air: a free
+  // surface's p = 0 there would draw the liquid into the wall.
+  for (int a = 0; a < 3; ++a) {
+    flux_[a] = open_[a];
+    const int fx = d.nx + (a == 0), fy = d.ny + (a == 1), fz = d.nz + (a == 2);
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const std::size_t id = face(a, i, j, k);
+          if (open_[a][id] <= 0.0f) continue;
+          int ijk[3] = {i, j, k};
+          const std::size_t hi = cell(i, j, k);
+          ijk[a] -= 1;
+          const std::size_t lo = cell(ijk[0], ijk[1], ijk[2]);
+          const bool liquidLo = row_[lo] >= 0, liquidHi = row_[hi] >= 0;
+          if ((liquidLo && !liquidHi && solidCentre_[hi] < 0.0f) ||
+              (liquidHi && !liquidLo && solidCentre_[lo] < 0.0f))
+            flux_[a][id] = 0.0f;
+        }
+    });
+  }
   const std::size_t m = cells_.size();
   stats.liquidCells = m;
   diag_.assign(m, 0.0);
@@ -439,7 +471,7 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
       for (int side = 0; side < 2; ++side) {
         int f[3] = {ijk[0], ijk[1], ijk[2]};
         if (side == 1) f[a] += 1;
-        const float w = open_[a][face(a, f[0], f[1], f[2])];
+        const float w = flux_[a][face(a, f[0], f[1], f[2])];
         const float u = vel_[a][face(a, f[0], f[1], f[2])];
         b -= double(w) * (side == 1 ? u : -u);
         if (w <= 0.0f) continue;
@@ -510,10 +542,14 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
       for (int j = 0; j < fy; ++j)
         for (int i = 0; i < fx; ++i) {
           const std::size_t id = face(a, i, j, k);
-          const float w = open_[a][id];
+          const float w = flux_[a][id];
           if (w <= 0.0f) {
+            // The box's walls hold zero normal velocity; a face inside a body takes the liquid's extrapolated
+            // velocity, made tangent to the body by constrainToSolids.
+            const int ia[3] = {i, j, k}, n[3] = {d.nx, d.ny, d.nz};
+            const bool wall = ia[a] == 0 || ia[a] == n[a];
             vel_[a][id] = 0.0f;
-            valid[id] = 1;
+            valid[id] = wall;
             continue;
           }
           int ijk[3] = {i, j, k};
@@ -642,6 +678,43 @@ glm::vec3 FlipSolver::keepOut(glm::vec3 y, glm::vec3& u) const {
   return glm::clamp(y, domain_.min + glm::vec3(margin), domain_.max() - glm::vec3(margin));
 }
 
+// Faces inside a body (closed, not the box's walls) get the extrapolated velocity less its component along
+// the body's normal (Bridson, "Fluid Simulation for Computer Graphics", 2nd ed., sec. 5.5): particles next
+// to a curved wall then slide along it instead of being carried into it and piled up against it by the
+// push-out. The static walls' own velocity is zero.
+void FlipSolver::constrainToSolids() {
+  const LiquidDomain& d = domain_;
+  const float e = 0.25f * d.h;
+  for (int a = 0; a < 3; ++a) snapshot_[a] = vel_[a];
+  for (int a = 0; a < 3; ++a) {
+    const int fx = d.nx + (a == 0), fy = d.ny + (a == 1), fz = d.nz + (a == 2);
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const std::size_t id = std::size_t(i) + std::size_t(fx) * (std::size_t(j) + std::size_t(fy) * k);
+          if (flux_[a][id] > 0.0f) continue;
+          const int ia[3] = {i, j, k}, n[3] = {d.nx, d.ny, d.nz};
+          if (ia[a] == 0 || ia[a] == n[a]) continue;
+          glm::vec3 x = d.min + d.h * glm::vec3(float(i), float(j), float(k));
+          for (int b = 0; b < 3; ++b)
+            if (b != a) x[b] += 0.5f * d.h;
+          glm::vec3 g{solidDistance(x + glm::vec3(e, 0, 0)) - solidDistance(x - glm::vec3(e, 0, 0)),
+                      solidDistance(x + glm::vec3(0, e, 0)) - solidDistance(x - glm::vec3(0, e, 0)),
+                      solidDistance(x + glm::vec3(0, 0, e)) - solidDistance(x - glm::vec3(0, 0, e))};
+          const float len = glm::length(g);
+          if (!(len > 1e-12f)) {
+            vel_[a][id] = 0.0f;
+            continue;
+          }
+          g /= len;
+          const glm::vec3 u = velocity(snapshot_, x);
+          vel_[a][id] = (u - glm::dot(u, g) * g)[a];
+        }
+    });
+  }
+}
+
 void FlipSolver::advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const {
   parallel::forEach(
       0, x.size(),
@@ -701,7 +774,19 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
       if (ijk[a] > 0 && !(phi_[c - stride[a]] < 0.0f)) surface = true;
       if (ijk[a] + 1 < n[a] && !(phi_[c + stride[a]] < 0.0f)) surface = true;
     }
-    double e = double(fill_[c] / cellVolume) - 1.0;
+    // A cell cut by a solid holds only its open part (the mean of its faces' open fractions).
+    float open = 0.0f;
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t fx = std::size_t(d.nx + (a == 0)), fy = std::size_t(d.ny + (a == 1));
+      const std::size_t lo = std::size_t(ijk[0]) + fx * (std::size_t(ijk[1]) + fy * std::size_t(ijk[2]));
+      const std::size_t step = a == 0 ? 1 : a == 1 ? fx : fx * fy;
+      open += open_[a][lo] + open_[a][lo + step];
+    }
+    open = std::max(open / 6.0f, 0.25f);
+    // The box's own walls close faces without cutting the cell.
+    for (int a = 0; a < 3; ++a)
+      if (ijk[a] == 0 || ijk[a] + 1 == n[a]) open = 1.0f;
+    double e = double(fill_[c] / (cellVolume * open)) - 1.0;
     if (surface) e = std::max(e, 0.0);
     worst = std::max(worst, e);
     rhs_[r] = double(h) * double(s.densityRelaxation) * e;
@@ -728,7 +813,7 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
           const std::size_t id = std::size_t(i) + std::size_t(fx) * (std::size_t(j) + std::size_t(fy) * k);
           disp[id] = 0.0f;
           valid[id] = 0;
-          if (open_[a][id] <= 0.0f) {
+          if (flux_[a][id] <= 0.0f) {
             valid[id] = 1;
             continue;
           }
@@ -780,6 +865,16 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
                                   : 0.0;
     project(dt, s, divergence, stats);
     for (int a = 0; a < 3; ++a) extrapolate(a, vel_[a], valid_[a], kExtrapolationLayers);
+    constrainToSolids();
+    // FLIP's change on a closed face is not the liquid's: the face holds the wall's constraint, not a
+    // transferred value. Taking it as zero there keeps wall-adjacent particles from a kick of -u_old each
+    // step.
+    for (int a = 0; a < 3; ++a) {
+      parallel::forRange(0, vel_[a].size(), [&](std::size_t b, std::size_t e) {
+        for (std::size_t id = b; id < e; ++id)
+          if (flux_[a][id] <= 0.0f) old_[a][id] = vel_[a][id];
+      });
+    }
   }
   {
     auto transferScope = profiler.scope("transfer");

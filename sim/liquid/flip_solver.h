@@ -24,6 +24,7 @@
 
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
+#include "sim/liquid/flip_stats.h"
 
 namespace eddy {
 
@@ -53,17 +54,6 @@ struct FlipSettings {
   int curvatureSmoothing = 2;
   // Fraction of the particles' bunching undone each step by moving them apart (0 = off, 1 = all of it).
   float densityRelaxation = 1.0f;  // binomial filter passes over the SDF before its curvature is taken
-};
-
-struct FlipStats {
-  int iterations = 0;           // conjugate-gradient iterations of the pressure solve
-  double residual = 0.0;        // its final residual relative to the right-hand side
-  std::size_t liquidCells = 0;  // cells the pressure was solved in
-  float maxSpeed = 0.0f;        // m/s, of the particles after the step
-  double kineticEnergy = 0.0;   // J, of the particles after the step
-  float maxCurvature = 0.0f;    // 1/m, largest |kappa| at the free surface
-  float maxCompression = 0.0f;  // the largest excess of particle volume over a cell's volume (fraction)
-  int densityIterations = 0;    // iterations of the density relaxation's solve
 };
 
 class FlipSolver {
@@ -107,6 +97,7 @@ class FlipSolver {
   void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
   float sample(int component, const std::vector<float>& field, const glm::vec3& x) const;
   glm::vec3 velocity(const std::vector<float>* field, const glm::vec3& x) const;
+  void constrainToSolids();
   void advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const;
   // x moved out of the solids and into the box (free slip: u loses its component into a wall).
   glm::vec3 keepOut(glm::vec3 x, glm::vec3& u) const;
@@ -115,9 +106,12 @@ class FlipSolver {
   int solve(const std::vector<double>& b, std::vector<double>& x, const FlipSettings& s, double& residual);
 
   LiquidDomain domain_;
-  std::vector<float> corner_;              // solid distance at the (nx+1)(ny+1)(nz+1) corners
-  std::vector<float> open_[3];             // per face of each axis: the fraction open to the liquid
-  std::vector<float> vel_[3];              // face velocities after the projection
+  std::vector<float> corner_;   // solid distance at the (nx+1)(ny+1)(nz+1) corners
+  std::vector<float> open_[3];  // per face of each axis: the fraction open to the liquid
+  std::vector<float> vel_[3];   // face velocities after the projection
+  std::vector<float> flux_[3];  // open_, less the faces between liquid and a body's empty cell (this step)
+  std::vector<float> solidCentre_;         // the bodies' signed distance at the cell centres
+  std::vector<float> snapshot_[3];         // vel_ before constrainToSolids
   std::vector<float> old_[3];              // as transferred from the particles (FLIP's reference)
   std::vector<float> weight_[3];           // transfer weights
   std::vector<char> valid_[3];             // faces whose value is known (before extrapolation)

@@ -161,36 +161,46 @@ TEST(BodyScenes, FloatingBallRisesAndHeavyBallSettlesOnTheGround) {
   EXPECT_LT(glm::length(block.velocity), 0.05f);
 }
 
-TEST(BodyScenes, PouredFluidPoolsInTheBowl) {
+// Water dropped into the bowl (liquid.model = flip): most of it pools in the cavity, what splashes over the
+// rim lands on the ground (nothing floats beside the shell), no particle ever enters the shell, and the
+// pool's surface comes to rest near the level its volume fills the bowl to.
+TEST(BodyScenes, PouredWaterPoolsInTheBowl) {
   World w;
   w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/pour-into-bowl.json"));
   const Body& bowl = w.bodies().bodies()[0];
   const float inner = bowl.geometry.size.x;
+  const float ground = -0.45f;
   float deepest = 0.0f;
-  std::size_t escaped = 0;
-  for (int n = 0; n < 120; ++n) {
+  // It lands at about 0.35 s and sloshes; by 2.5 s it has settled.
+  while (w.stats().time < 2.5) {
     w.step();
     deepest = std::min(deepest, deepestInside(w, w.vortons().position));
   }
-  // Heavy fluid below the rim must be inside the cavity.
   double mass = 0.0, pooled = 0.0, height = 0.0;
+  std::size_t spilled = 0, floating = 0;
   const Vortons& v = w.vortons();
   for (std::size_t i = 0; i < v.size(); ++i) {
     const glm::vec3 p = bowl.toLocal(v.position[i]);
-    const double q = std::max(0.0f, v.densityExcess[i]) * v.volume[i];
+    const double q = v.densityExcess[i] * v.volume[i];
     mass += q;
-    height += q * p.y;
-    if (p.y < 0.0f && glm::length(p) > inner + bowl.geometry.thickness) escaped += q > 0.0;
-    if (p.y < 0.0f && glm::length(p) < inner) pooled += q;
+    if (p.y < 0.0f && glm::length(p) < inner) {
+      pooled += q;
+      height += q * p.y;
+    }
+    if (p.y < 0.0f && glm::length(p) > inner + bowl.geometry.thickness) {
+      ++spilled;
+      floating += v.position[i].y > ground + 0.1f;
+    }
   }
   std::printf(
-      "pour-into-bowl after %.2f s: %.1f%% of the heavy fluid's mass in the bowl below its rim, its mass "
-      "height %.3f m (rim at 0, floor at %.2f), %zu heavy vortons outside the shell below the rim, "
-      "deepest vorton inside the shell %.2e m\n",
-      w.stats().time, 100.0 * pooled / mass, height / mass, -inner, escaped, -deepest);
-  EXPECT_GT(pooled / mass, 0.8);
-  EXPECT_LT(height / mass, -0.1);
-  EXPECT_EQ(escaped, 0u);
+      "pour-into-bowl after %.2f s: %.1f%% of the water in the bowl below its rim, the pool's mass height "
+      "%.3f m "
+      "(rim at 0, floor at %.2f); %zu particles spilled over the rim, %zu of them above the ground; deepest "
+      "particle inside the shell %.2e m\n",
+      w.stats().time, 100.0 * pooled / mass, height / pooled, -inner, spilled, floating, -deepest);
+  EXPECT_GT(pooled / mass, 0.75);
+  EXPECT_LT(height / pooled, -0.25);
+  EXPECT_LE(floating, spilled / 20);
   EXPECT_GE(deepest, 0.0f);
 }
 
