@@ -98,13 +98,35 @@ void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float
               solid(domain.cellCentre(i, j, int(k)));
     });
   }
+  hasBodies_ = bool(solid);
+  // Each cell's open part: the mean of its faces' open fractions (at least a quarter, so that a sliver's
+  // share stays bounded); the box's own walls close faces without cutting the cell.
+  cellOpen_.assign(cells, 1.0f);
+  parallel::forEach(0, std::size_t(nz), [&](std::size_t kk) {
+    const int k = int(kk);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const int ijk[3] = {i, j, k}, n[3] = {nx, ny, nz};
+        bool boundary = false;
+        float open = 0.0f;
+        for (int a = 0; a < 3; ++a) {
+          const std::size_t fx = std::size_t(nx + (a == 0)), fy = std::size_t(ny + (a == 1));
+          const std::size_t lo = std::size_t(i) + fx * (std::size_t(j) + fy * std::size_t(k));
+          const std::size_t step = a == 0 ? 1 : a == 1 ? fx : fx * fy;
+          open += open_[a][lo] + open_[a][lo + step];
+          boundary = boundary || ijk[a] == 0 || ijk[a] + 1 == n[a];
+        }
+        cellOpen_[std::size_t(i) + std::size_t(nx) * (std::size_t(j) + std::size_t(ny) * std::size_t(k))] =
+            boundary ? 1.0f : std::max(open / 6.0f, 0.25f);
+      }
+  });
   phi_.assign(cells, 1.0f);
   kappa_.assign(cells, 0.0f);
   pressure_.assign(cells, 0.0f);
   row_.assign(cells, -1);
 }
 
-float FlipSolver::solidDistance(const glm::vec3& x) const {
+float FlipSolver::bodyDistance(const glm::vec3& x) const {
   const float h = domain_.h;
   const glm::vec3 q = (x - domain_.min) / h;
   const int n[3] = {domain_.nx, domain_.ny, domain_.nz};
@@ -124,10 +146,13 @@ float FlipSolver::solidDistance(const glm::vec3& x) const {
         v += w *
              corner_[std::size_t(i0[0] + dx) + cx * (std::size_t(i0[1] + dy) + cy * std::size_t(i0[2] + dz))];
       }
-  // The box's own walls.
+  return v;
+}
+
+float FlipSolver::solidDistance(const glm::vec3& x) const {
   const glm::vec3 lo = x - domain_.min, hi = domain_.max() - x;
   const float box = std::min({lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
-  return std::min(v, box);
+  return std::min(hasBodies_ ? bodyDistance(x) : 1e30f, box);
 }
 
 float FlipSolver::sample(int a, const std::vector<float>& field, const glm::vec3& x) const {
@@ -325,13 +350,53 @@ void FlipSolver::extrapolate(int a, std::vector<float>& field, std::vector<char>
   }
 }
 
-void FlipSolver::classify(const UniformGrid<float>& surface) {
+// The particles' volume at each cell centre, by trilinear weights (m^3): fill_.
+void FlipSolver::depositVolume(std::span<const glm::vec3> x, std::span<const float> vol) {
+  const LiquidDomain& d = domain_;
+  const float h = d.h;
+  fill_.assign(d.cells(), 0.0f);
+  sortBySlab(x);
+  forSlabs([&](std::uint32_t begin, std::uint32_t end) {
+    const int n[3] = {d.nx, d.ny, d.nz};
+    for (std::uint32_t o = begin; o < end; ++o) {
+      const std::uint32_t p = order_[o];
+      const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
+      int i0[3];
+      float f[3];
+      for (int a = 0; a < 3; ++a) {
+        const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
+        i0[a] = int(std::floor(c));
+        f[a] = c - float(i0[a]);
+      }
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
+            fill_[cell(i0[0] + dx, i0[1] + dy, i0[2] + dz)] += w * vol[p];
+          }
+    }
+  });
+}
+
+void FlipSolver::classify(const UniformGrid<float>& surface, std::span<const glm::vec3> x,
+                          std::span<const float> vol) {
   const LiquidDomain& d = domain_;
   parallel::forEach(0, std::size_t(d.nz), [&](std::size_t kk) {
     const int k = int(kk);
     for (int j = 0; j < d.ny; ++j)
       for (int i = 0; i < d.nx; ++i)
         phi_[cell(i, j, k)] = surface.empty() ? 1.0f : surface.sample(d.cellCentre(i, j, k));
+  });
+  if (!hasBodies_) return;
+  // Next to a body the splatted density dips (the particles' kernels reach into the solid, which holds
+  // none), and the SDF would open a film of air between the liquid and the wall: a free surface under water.
+  // There a cell is liquid when the particles fill at least half of its open part.
+  depositVolume(x, vol);
+  const float cellVolume = d.h * d.h * d.h;
+  parallel::forRange(0, phi_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t c = b; c < e; ++c)
+      if (solidCentre_[c] < 1.5f * d.h && fill_[c] >= 0.5f * cellVolume * cellOpen_[c])
+        phi_[c] = std::min(phi_[c], -0.25f * d.h);
   });
 }
 
@@ -738,28 +803,7 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
   const std::size_t m = cells_.size();
   if (m == 0 || !(s.densityRelaxation > 0.0f)) return;
   const float h = d.h;
-  fill_.assign(d.cells(), 0.0f);
-  sortBySlab(x);
-  forSlabs([&](std::uint32_t begin, std::uint32_t end) {
-    const int n[3] = {d.nx, d.ny, d.nz};
-    for (std::uint32_t o = begin; o < end; ++o) {
-      const std::uint32_t p = order_[o];
-      const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
-      int i0[3];
-      float f[3];
-      for (int a = 0; a < 3; ++a) {
-        const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
-        i0[a] = int(std::floor(c));
-        f[a] = c - float(i0[a]);
-      }
-      for (int dz = 0; dz < 2; ++dz)
-        for (int dy = 0; dy < 2; ++dy)
-          for (int dx = 0; dx < 2; ++dx) {
-            const float w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
-            fill_[cell(i0[0] + dx, i0[1] + dy, i0[2] + dz)] += w * vol[p];
-          }
-    }
-  });
+  depositVolume(x, vol);
   const float cellVolume = h * h * h;
   double worst = 0.0;
   for (std::size_t r = 0; r < m; ++r) {
@@ -774,18 +818,7 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
       if (ijk[a] > 0 && !(phi_[c - stride[a]] < 0.0f)) surface = true;
       if (ijk[a] + 1 < n[a] && !(phi_[c + stride[a]] < 0.0f)) surface = true;
     }
-    // A cell cut by a solid holds only its open part (the mean of its faces' open fractions).
-    float open = 0.0f;
-    for (int a = 0; a < 3; ++a) {
-      const std::size_t fx = std::size_t(d.nx + (a == 0)), fy = std::size_t(d.ny + (a == 1));
-      const std::size_t lo = std::size_t(ijk[0]) + fx * (std::size_t(ijk[1]) + fy * std::size_t(ijk[2]));
-      const std::size_t step = a == 0 ? 1 : a == 1 ? fx : fx * fy;
-      open += open_[a][lo] + open_[a][lo + step];
-    }
-    open = std::max(open / 6.0f, 0.25f);
-    // The box's own walls close faces without cutting the cell.
-    for (int a = 0; a < 3; ++a)
-      if (ijk[a] == 0 || ijk[a] + 1 == n[a]) open = 1.0f;
+    const float open = cellOpen_[c];
     double e = double(fill_[c] / (cellVolume * open)) - 1.0;
     if (surface) e = std::max(e, 0.0);
     worst = std::max(worst, e);
@@ -854,7 +887,7 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
       vel_[a] = old_[a];
       for (float& v : vel_[a]) v += g;
     }
-    classify(surface);
+    classify(surface, x, vol);
     curvature(s, dt);
     stats.maxCurvature = 0.0f;
     for (std::size_t c = 0; c < phi_.size(); ++c)
@@ -885,7 +918,11 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
         0, x.size(),
         [&](std::size_t p) {
           const glm::vec3 unew = velocity(vel_, x[p]), uold = velocity(old_, x[p]);
-          u[p] = alpha * (u[p] + unew - uold) + (1.0f - alpha) * unew;
+          // Next to a body FLIP's change feeds the transfer's error at the cut cells back into the particles
+          // step after step; the blend goes over to PIC within 1.5 h of a body's surface.
+          float a = alpha;
+          if (hasBodies_) a *= std::clamp(bodyDistance(x[p]) / (1.5f * domain_.h), 0.0f, 1.0f);
+          u[p] = a * (u[p] + unew - uold) + (1.0f - a) * unew;
           omega[p] = sampleCells(curl_, x[p]);
         },
         256);

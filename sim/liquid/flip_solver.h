@@ -79,6 +79,8 @@ class FlipSolver {
 
   // The solids' signed distance at x, trilinear from the corner samples (m).
   float solidDistance(const glm::vec3& x) const;
+  // The bodies' alone (without the box's walls).
+  float bodyDistance(const glm::vec3& x) const;
 
  private:
   std::size_t cell(int i, int j, int k) const {
@@ -91,7 +93,8 @@ class FlipSolver {
   glm::vec3 sampleCells(const std::vector<glm::vec3>& field, const glm::vec3& x) const;
   template <typename F>
   void forSlabs(F&& f) const;
-  void classify(const UniformGrid<float>& surface);
+  void classify(const UniformGrid<float>& surface, std::span<const glm::vec3> x, std::span<const float> vol);
+  void depositVolume(std::span<const glm::vec3> x, std::span<const float> vol);
   void curvature(const FlipSettings& s, float dt);
   void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
   void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
@@ -111,6 +114,8 @@ class FlipSolver {
   std::vector<float> vel_[3];   // face velocities after the projection
   std::vector<float> flux_[3];  // open_, less the faces between liquid and a body's empty cell (this step)
   std::vector<float> solidCentre_;         // the bodies' signed distance at the cell centres
+  std::vector<float> cellOpen_;            // each cell's open part (fraction of its volume)
+  bool hasBodies_ = false;                 // the bodies' signed distance at the cell centres
   std::vector<float> snapshot_[3];         // vel_ before constrainToSolids
   std::vector<float> old_[3];              // as transferred from the particles (FLIP's reference)
   std::vector<float> weight_[3];           // transfer weights

@@ -75,6 +75,34 @@ TEST(Liquid, StillWaterStaysStillAndFlat) {
   EXPECT_NEAR(0.5 * (*lo + *hi), depth, 0.1 * h);
 }
 
+// Still water around a submerged sphere resting on the floor: hydrostatic rest next to a curved, cut-cell
+// wall. It is not at rest to the open tank's 1e-3 sqrt(g H): cut cells leave currents of about 2e-2 sqrt(g H)
+// at the particles nearest the sphere (docs/liquid.md), held here at 3e-2; the flow's energy is 5e-7 of the
+// water's potential energy scale m g H, held at 2e-6.
+TEST(Liquid, StillWaterAroundASubmergedSphere) {
+  World w;
+  w.load(parse(
+      R"({"version": 1, "name": "sphere", "parameters": {"liquid.model": "flip", "liquid.spacing": 0.025,
+    "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.3, 0.3], "fluid.ambient_density": 1.2,
+    "time.dt": 0.01, "time.cfl": 1.0},
+    "bodies": [{"type": "sphere", "name": "rock", "position": [0.2, 0.08, 0.15], "radius": 0.07}],
+    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.2, 0.3]}]})"));
+  const double v0 = w.stats().liquidVolume, depth = 0.2;
+  double mass = 0.0;
+  for (float v : w.vortons().volume) mass += 1000.0 * v;
+  while (w.stats().time < 2.0 - 1e-9) w.step();
+  const double speed = maxSpeed(w), scale = std::sqrt(9.81 * depth);
+  const double energy = w.statsJson()["kinetic_energy"].get<double>();
+  std::printf(
+      "water around a sphere after %.2f s: max speed %.2e m/s = %.2e sqrt(g H), kinetic energy %.2e J = "
+      "%.2e m g H, volume %+.3f%%\n",
+      w.stats().time, speed, speed / scale, energy, energy / (mass * 9.81 * depth),
+      100 * (w.stats().liquidVolume / v0 - 1));
+  EXPECT_LE(speed, 3e-2 * scale);
+  EXPECT_LE(energy, 2e-6 * mass * 9.81 * depth);
+  EXPECT_NEAR(w.stats().liquidVolume / v0, 1.0, 0.005);
+}
+
 TEST(Liquid, CheckpointResumesBitwise) {
   const SceneFile scene =
       parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "time.dt": 0.005)"));
