@@ -608,7 +608,9 @@ void DemoUi::drawParametersPanel() {
     return;
   }
   ImGui::InputTextWithHint("##filter", "filter by name", &parameterFilter_);
-  parameterPanel_ = drawParameterPanel(shown_, parameterFilter_);
+  // A liquid scene's own parameters come first; the gas groups below them do not act on it.
+  const bool liquid = shown_.choice("liquid.model") == "flip";
+  parameterPanel_ = drawParameterPanel(shown_, parameterFilter_, liquid ? "liquid" : "");
   for (const ParameterEdit& e : parameterPanel_.edits) sim_.setParameter(e.name, e.value);
   ImGui::End();
 }

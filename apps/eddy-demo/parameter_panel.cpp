@@ -135,12 +135,15 @@ bool drawParameterWidget(ParameterSet& values, const ParameterSpec& spec, Parame
   }
 }
 
-ParameterPanelResult drawParameterPanel(ParameterSet& values, const std::string& filter) {
+ParameterPanelResult drawParameterPanel(ParameterSet& values, const std::string& filter,
+                                        const std::string& first) {
   ParameterPanelResult result;
-  // Groups in first-declared order; within a group, declaration order.
+  // Groups in first-declared order (`first` ahead of them); within a group, declaration order.
   std::vector<std::string> groups;
   for (const auto& s : values.specs())
     if (std::find(groups.begin(), groups.end(), s.group) == groups.end()) groups.push_back(s.group);
+  const auto at = std::find(groups.begin(), groups.end(), first);
+  if (at != groups.end()) std::rotate(groups.begin(), at, at + 1);
 
   for (const std::string& group : groups) {
     bool any = false;

@@ -41,6 +41,8 @@ bool drawParameterWidget(ParameterSet& values, const ParameterSpec& spec, Parame
 
 // Draws every parameter of `values` whose name contains `filter` (empty: all). Edits are validated, written
 // into `values` (the UI's copy) and returned, so the caller can forward them to the simulation.
-ParameterPanelResult drawParameterPanel(ParameterSet& values, const std::string& filter = "");
+// `first` names a group drawn ahead of the others (the liquid's, in a liquid scene).
+ParameterPanelResult drawParameterPanel(ParameterSet& values, const std::string& filter = "",
+                                        const std::string& first = "");
 
 }  // namespace eddy
