@@ -408,7 +408,7 @@ void FlipSolver::classify(const UniformGrid<float>& surface, std::span<const glm
 // parasitic currents). So the curvature is taken from the SDF smoothed by `passes` binomial [1 2 1] / 4
 // filters per axis: that leaves a sphere's curvature nearly exact (the smoothing adds (h^2/4) lap(phi) per
 // pass, a shift of the zero set by h^2 / (2R)) and damps the grid-scale bumps by a factor 4 per pass.
-void FlipSolver::curvature(const FlipSettings& s, float) {
+void FlipSolver::curvature(const FlipSettings& s) {
   const LiquidDomain& d = domain_;
   std::fill(kappa_.begin(), kappa_.end(), 0.0f);
   if (!(s.surfaceTension > 0.0f)) return;
@@ -888,7 +888,7 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
       for (float& v : vel_[a]) v += g;
     }
     classify(surface, x, vol);
-    curvature(s, dt);
+    curvature(s);
     stats.maxCurvature = 0.0f;
     for (std::size_t c = 0; c < phi_.size(); ++c)
       if (std::abs(phi_[c]) < domain_.h)

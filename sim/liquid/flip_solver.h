@@ -8,9 +8,10 @@
 // Bridson 2007), so curved containers are not staircases; their walls are free-slip.
 //
 // One step: particles -> grid (trilinear weights), gravity, projection (pressure by MIC(0)-preconditioned
-// conjugate gradients), extrapolation of the velocity a few cells past the liquid, grid -> particles
-// (FLIP blended with PIC), and second-order advection through the projected field with the particles kept
-// out of the solids.
+// conjugate gradients), extrapolation of the velocity a few cells past the liquid (tangent to the bodies
+// inside them), grid -> particles (FLIP blended with PIC, all PIC next to a body), second-order advection
+// through the projected field with the particles kept out of the solids, and a density relaxation that
+// moves bunched particles apart. docs/liquid.md gives each step and why it is there.
 #pragma once
 
 #include <array>
@@ -95,7 +96,7 @@ class FlipSolver {
   void forSlabs(F&& f) const;
   void classify(const UniformGrid<float>& surface, std::span<const glm::vec3> x, std::span<const float> vol);
   void depositVolume(std::span<const glm::vec3> x, std::span<const float> vol);
-  void curvature(const FlipSettings& s, float dt);
+  void curvature(const FlipSettings& s);
   void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
   void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
   float sample(int component, const std::vector<float>& field, const glm::vec3& x) const;
