@@ -303,8 +303,11 @@ nlohmann::json World::statsJson() const {
   }
   if (!bodies_.empty()) {
     nlohmann::json bodies = nlohmann::json::array();
-    for (const Body& b : bodies_.bodies())
-      bodies.push_back({{"name", b.name}, {"position", vec(b.position)}, {"velocity", vec(b.velocity)}});
+    for (const Body& b : bodies_.bodies()) {
+      nlohmann::json body = {{"name", b.name}, {"position", vec(b.position)}, {"velocity", vec(b.velocity)}};
+      if (b.temperature > 0.0) body["temperature"] = b.temperature;
+      bodies.push_back(body);
+    }
     j["bodies"] = bodies;
   }
   return j;

@@ -75,7 +75,9 @@ void World::writeState(ArchiveWriter& out) const {
   const std::vector<Body>& bodies = bodies_.bodies();
   std::vector<glm::vec3> position, velocity, spin;
   std::vector<glm::quat> orientation;
+  std::vector<double> temperature;  // changes for bodies with a heat capacity
   for (const Body& b : bodies) {
+    temperature.push_back(b.temperature);
     position.push_back(b.position);
     orientation.push_back(b.orientation);
     velocity.push_back(b.velocity);
@@ -86,6 +88,7 @@ void World::writeState(ArchiveWriter& out) const {
   out.array(std::span<const glm::quat>(orientation));
   out.array(std::span<const glm::vec3>(velocity));
   out.array(std::span<const glm::vec3>(spin));
+  out.array(std::span<const double>(temperature));
   ops_.writeState(out);
   health_->writeState(out);
 }
@@ -131,6 +134,7 @@ void World::readState(ArchiveReader& in) {
   const auto orientation = in.array<glm::quat>(count);
   const auto velocity = in.array<glm::vec3>(count);
   const auto spin = in.array<glm::vec3>(count);
+  const auto temperature = in.array<double>(count);
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (!std::isfinite(glm::dot(position[i], position[i])) ||
         !std::isfinite(glm::dot(velocity[i], velocity[i])))
@@ -139,6 +143,9 @@ void World::readState(ArchiveReader& in) {
     bodies[i].orientation = orientation[i];
     bodies[i].velocity = velocity[i];
     bodies[i].angularVelocity = spin[i];
+    if (!(temperature[i] >= 0.0 && temperature[i] <= 1e4))
+      throw InputError(describe(in.file(), "bodies", "holds a body temperature outside [0, 10^4] K"));
+    bodies[i].temperature = temperature[i];
   }
   bodies_.setStates(bodies);
   bodyViews_ = bodies_.views();

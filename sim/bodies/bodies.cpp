@@ -101,7 +101,15 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix, MeshCa
   if (shape == BodyShape::Mesh) b.geometry.size = b.geometry.bounds();  // the mesh is scaled already
   b.color = r.vec3("color", 0.0, 1.0, b.color);
   b.temperature = readSurfaceTemperature(r);
+  if (r.has("heat_capacity")) {
+    if (!(b.temperature > 0.0))
+      throw InputError(describe(r.file(), prefix + ".heat_capacity", "needs the body's temperature"));
+    b.heatCapacity = r.number("heat_capacity", 1.0, 1e5, std::nullopt, "J/(kg K)");
+  }
   const std::string motion = r.text("motion", {"static", "kinematic", "dynamic"}, std::string("static"));
+  // A body that stores heat has a mass: its density (a dynamic body reads it below).
+  if (b.heatCapacity > 0.0 && motion != "dynamic")
+    b.density = r.number("density", 1e-3, 1e5, std::nullopt, "kg/m^3");
   if (motion == "kinematic") {
     b.motion = BodyMotion::Kinematic;
     b.velocity = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");

@@ -42,6 +42,9 @@ struct Body {
   float restitution = 0.3f;
   float friction = 0.5f;     // Coulomb's coefficient against the ground plane
   double temperature = 0.0;  // K (absolute): the surface is held there and conducts heat; 0 = adiabatic
+  // J/(kg K): the body's specific heat, so that the heat it gives the fluid cools it (its mass is density
+  // times volume; it stays isothermal inside); 0 = a thermostat, held at `temperature`.
+  double heatCapacity = 0.0;
   glm::vec3 color{0.55f, 0.5f, 0.45f};
 
   glm::vec3 toLocal(const glm::vec3& x) const { return glm::conjugate(orientation) * (x - position); }

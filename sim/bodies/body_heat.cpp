@@ -67,6 +67,7 @@ void SurfaceConduction::prepare(const Vortons& v, std::span<const Body> bodies,
   auto add = [&](const Body* body, const Plane* wall, double temperature) {
     Wall w;
     w.excess = temperature - ambientTemperature;
+    w.body = body ? body - bodies.data() : -1;
     for (std::size_t i = 0; i < v.size(); ++i) {
       const glm::vec3 x = v.position[i];
       const float d = body ? body->distance(x) : wall->distance(x);
@@ -85,7 +86,8 @@ void SurfaceConduction::prepare(const Vortons& v, std::span<const Body> bodies,
   if (plane && plane->temperature > 0.0) add(nullptr, &*plane, plane->temperature);
 }
 
-double SurfaceConduction::addRates(const Vortons& v, double diffusivity, std::span<double> rate) {
+double SurfaceConduction::addRates(const Vortons& v, double diffusivity, std::span<double> rate,
+                                   std::span<double> perBody) {
   const double e2 = double(eps_) * eps_;
   const float cutoff = pseCutoff(eps_);
   // kappa / eps^2 times the kernel's C / eps^3: the PSE pair coefficient before V_j exp(-r^2 / eps^2).
@@ -111,10 +113,13 @@ double SurfaceConduction::addRates(const Vortons& v, double diffusivity, std::sp
           w.rate[a] = coef * r;
         },
         256);
+    double wall = 0.0;
     for (std::size_t a = 0; a < w.near.size(); ++a) {
       rate[w.near[a]] += w.rate[a];
-      total += w.rate[a] * v.volume[w.near[a]];
+      wall += w.rate[a] * v.volume[w.near[a]];
     }
+    total += wall;
+    if (w.body >= 0 && std::size_t(w.body) < perBody.size()) perBody[std::size_t(w.body)] += wall;
   }
   return total;
 }

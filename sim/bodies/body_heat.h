@@ -54,11 +54,14 @@ class SurfaceConduction {
   void prepare(const Vortons& v, std::span<const Body> bodies, const std::optional<Plane>& plane,
                double ambientTemperature, float epsilon);
   bool empty() const { return walls_.empty(); }
-  double addRates(const Vortons& v, double diffusivity, std::span<double> rate);
+  // `perBody`, when not empty (one entry per body given to prepare), also gets each body's share of the sum.
+  double addRates(const Vortons& v, double diffusivity, std::span<double> rate,
+                  std::span<double> perBody = {});
 
  private:
   struct Wall {
-    double excess = 0.0;  // K above ambient
+    double excess = 0.0;       // K above ambient
+    std::ptrdiff_t body = -1;  // its index among prepare's bodies; -1 = the plane
     std::vector<std::size_t> near;
     std::vector<glm::vec3> at, image;
     std::vector<double> rate;

@@ -59,12 +59,17 @@ void DiffusionStage::run(SimState& state, StepContext& context) {
                         ambientTemperature_, eps);
   const bool conducting = s.heatDiffusivity > 0.0f && !conduction_.empty();
   PseCarriedRates rates{rateOmega_, rateDensity_, rateT_, rateY_, rateS_};
+  const std::size_t bodyCount = bodies_ ? bodies_->size() : 0;
+  std::vector<double> bodyHeat(bodyCount, 0.0);  // J each body gives the fluid over the step
   for (int k = 0; k < substeps; ++k) {
     pseRatesCarried(v.position, v.volume, {v.vorticity, v.densityExcess, v.temperature, v.fuel, v.smoke},
                     cells_, nu, eps, rates);
-    if (conducting)
+    if (conducting) {
+      bodyRate_.assign(bodyCount, 0.0);
       state.stats.thermo.bodyHeat +=
-          heatPerKelvin_ * double(h) * conduction_.addRates(v, s.heatDiffusivity, rateT_);
+          heatPerKelvin_ * double(h) * conduction_.addRates(v, s.heatDiffusivity, rateT_, bodyRate_);
+      for (std::size_t b = 0; b < bodyCount; ++b) bodyHeat[b] += heatPerKelvin_ * double(h) * bodyRate_[b];
+    }
     for (std::size_t i = 0; i < n; ++i) {
       v.vorticity[i] += h * rateOmega_[i];
       v.densityExcess[i] += h * rateDensity_[i];
@@ -72,6 +77,13 @@ void DiffusionStage::run(SimState& state, StepContext& context) {
       v.fuel[i] += double(h) * rateY_[i];
       v.smoke[i] += double(h) * rateS_[i];
     }
+  }
+  // A body with a heat capacity loses what it gave (explicit in time: its temperature acts through the
+  // step, the fluid's response to it is already in the sub-steps).
+  for (std::size_t b = 0; b < bodyCount; ++b) {
+    Body& body = (*bodies_)[b];
+    if (!(body.heatCapacity > 0.0) || bodyHeat[b] == 0.0) continue;
+    body.temperature = std::max(1.0, body.temperature - bodyHeat[b] / (body.mass() * body.heatCapacity));
   }
   checkFinite(v.vorticity, "diffusion", state.stats.step);
 }

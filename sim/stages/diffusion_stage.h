@@ -37,13 +37,15 @@ class DiffusionStage final : public Stage {
   void run(SimState& state, StepContext& context) override;
   // The surfaces that conduct heat (those with a temperature: sim/bodies/body_heat.h).
   void setWall(const std::optional<Plane>& wall) { wall_ = wall; }
-  void setBodies(const std::vector<Body>* bodies) { bodies_ = bodies; }
+  // The bodies: those with a heat capacity cool (or warm) by the heat they give the fluid.
+  void setBodies(std::vector<Body>* bodies) { bodies_ = bodies; }
 
  private:
   DiffusionSettings settings_;
   double ambientTemperature_ = 293.15, heatPerKelvin_ = 0.0;  // K; rho0 c_p, J/(m^3 K)
   std::optional<Plane> wall_;
-  const std::vector<Body>* bodies_ = nullptr;
+  std::vector<Body>* bodies_ = nullptr;
+  std::vector<double> bodyRate_;  // per body: sum_i V_i dT_i/dt of its wall term (K m^3/s), one sub-step
   SurfaceConduction conduction_;
   CellList cells_;
   std::vector<glm::vec3> rateOmega_;

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "engine/archive.h"
 #include "engine/error.h"
 #include "engine/scene.h"
 #include "sim/bodies/body_heat.h"
@@ -178,6 +179,79 @@ TEST(BodyHeat, HotSphereInStillAirSeedsItsFluidAndStartsAPlume) {
   EXPECT_LE(w.stats().thermo.totals.maxTemperature, 100.0 + 1e-6);
 }
 
+// A body with a heat capacity cools by what it gives the fluid: m c dT_body = -Q, Q the heat through its
+// wall, which is also the fluid's gain; it gives less than the same sphere held at its first temperature.
+TEST(BodyHeat, ABodyWithAHeatCapacityCoolsByTheHeatItGives) {
+  auto run = [](bool capacity, double& reported, double& fluid) {
+    World w;
+    w.load(parseScene(
+        std::string(R"({"version": 1, "name": "cooling", "parameters": {"fluid.ambient_density": 1.2,
+        "thermo.equation_of_state": "ideal_gas", "fluid.heat_diffusivity": 5e-4, "time.dt": 0.02,
+        "remesh.spacing": 0.04, "velocity.solver": "treecode", "velocity.theta": 0.8},
+      "emitters": [],
+      "bodies": [{"type": "sphere", "radius": 0.2, "position": [0, 0, 0], "temperature": 393.15)") +
+            (capacity ? R"(, "heat_capacity": 500, "density": 5)" : "") + "}]}",
+        "cooling.json"));
+    reported = 0.0;
+    for (int n = 1; n <= 60; ++n) {
+      w.step();
+      reported += w.stats().thermo.bodyHeat;
+    }
+    fluid = w.stats().thermo.totals.heat;
+    return w.bodies().bodies()[0];
+  };
+  double heldHeat = 0.0, heldFluid = 0.0, heat = 0.0, fluid = 0.0;
+  const Body held = run(false, heldHeat, heldFluid);
+  const Body cooled = run(true, heat, fluid);
+  const double capacity = cooled.mass() * cooled.heatCapacity;  // J/K
+  const double lost = (393.15 - cooled.temperature) * capacity;
+  std::printf(
+      "[ measured ] cooling sphere (m c = %.4g J/K) after 1.2 s: %.4f K, lost %.6g J, gave through the "
+      "wall %.6g J, fluid's heat %.6g J; the thermostat gave %.6g J\n",
+      capacity, cooled.temperature, lost, heat, fluid, heldHeat);
+  EXPECT_EQ(held.temperature, 393.15);
+  EXPECT_LT(cooled.temperature, 393.15 - 0.5);
+  EXPECT_NEAR(lost / heat, 1.0, 1e-9);
+  EXPECT_NEAR(fluid / heat, 1.0, 1e-9);
+  EXPECT_LT(heat, heldHeat);
+  EXPECT_GT(heat, 0.5 * heldHeat);
+}
+
+// The cooling body's temperature is state: a checkpoint carries it, and the resumed run steps on bitwise.
+TEST(BodyHeat, ACoolingBodyResumesFromACheckpoint) {
+  const SceneFile scene =
+      parseScene(R"({"version": 1, "name": "cooling", "parameters": {"fluid.ambient_density": 1.2,
+      "thermo.equation_of_state": "ideal_gas", "fluid.heat_diffusivity": 5e-4, "time.dt": 0.02,
+      "remesh.spacing": 0.05, "velocity.solver": "treecode", "velocity.theta": 0.8},
+    "emitters": [],
+    "bodies": [{"type": "sphere", "radius": 0.2, "position": [0, 0, 0], "temperature": 393.15,
+                "heat_capacity": 500, "density": 5}]})",
+                 "cooling.json");
+  World a;
+  a.load(scene);
+  for (int n = 0; n < 15; ++n) a.step();
+  ArchiveWriter out;
+  a.writeState(out);
+  World b;
+  b.load(scene);
+  ArchiveReader in(out.bytes(), "state.ckpt");
+  b.readState(in);
+  EXPECT_EQ(b.bodies().bodies()[0].temperature, a.bodies().bodies()[0].temperature);
+  for (int n = 0; n < 10; ++n) {
+    a.step();
+    b.step();
+  }
+  EXPECT_LT(a.bodies().bodies()[0].temperature, 393.15);
+  EXPECT_EQ(b.bodies().bodies()[0].temperature, a.bodies().bodies()[0].temperature);
+  auto state = [](const World& w) {  // the stats less their timings
+    nlohmann::json j = w.statsJson();
+    j.erase("stage_ms");
+    j.erase("sdf_ms");
+    return j.dump();
+  };
+  EXPECT_EQ(state(b), state(a));
+}
+
 TEST(BodyHeat, ABadTemperatureNamesTheFieldAndTheRange) {
   auto message = [](const nlohmann::json& body) {
     try {
@@ -189,6 +263,15 @@ TEST(BodyHeat, ABadTemperatureNamesTheFieldAndTheRange) {
   };
   const std::string sphere =
       message({{"type", "sphere"}, {"radius", 0.1}, {"position", {0, 0, 0}}, {"temperature", -3}});
+  const std::string capacity =
+      message({{"type", "sphere"}, {"radius", 0.1}, {"position", {0, 0, 0}}, {"heat_capacity", 500}});
+  EXPECT_NE(capacity.find("bodies[0].heat_capacity"), std::string::npos) << capacity;
+  const std::string noDensity = message({{"type", "sphere"},
+                                         {"radius", 0.1},
+                                         {"position", {0, 0, 0}},
+                                         {"temperature", 400},
+                                         {"heat_capacity", 500}});
+  EXPECT_NE(noDensity.find("bodies[0].density"), std::string::npos) << noDensity;
   EXPECT_NE(sphere.find("bodies[0].temperature"), std::string::npos) << sphere;
   const std::string plane =
       message({{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 1, 0}}, {"temperature", 0}});
