@@ -1,5 +1,8 @@
 #include "sim/bodies/bodies.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <map>
 #include <memory>
 #include <utility>
@@ -112,8 +115,33 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix, MeshCa
     b.density = r.number("density", 1e-3, 1e5, std::nullopt, "kg/m^3");
   if (motion == "kinematic") {
     b.motion = BodyMotion::Kinematic;
-    b.velocity = r.vec3("velocity", -1e3, 1e3, glm::vec3(0.0f), "m/s");
-    b.angularVelocity = r.vec3("angular_velocity", -1e3, 1e3, glm::vec3(0.0f), "rad/s");
+    if (const nlohmann::json* keys = r.raw("keyframes")) {
+      if (r.has("velocity") || r.has("angular_velocity"))
+        throw InputError(describe(r.file(), prefix + ".keyframes",
+                                  "replaces velocity and angular_velocity: give one or the other"));
+      if (!keys->is_array() || keys->size() < 2 || keys->size() > 10000)
+        throw InputError(
+            describe(r.file(), prefix + ".keyframes", "expected an array of 2 to 10000 keyframes"));
+      for (std::size_t k = 0; k < keys->size(); ++k) {
+        const std::string field = prefix + ".keyframes[" + std::to_string(k) + "]";
+        FieldReader kr((*keys)[k], r.file(), field);
+        Keyframe key;
+        key.time = kr.number("time", 0.0, 1e6, std::nullopt, "s");
+        key.position = kr.vec3("position", -1e4, 1e4, std::nullopt, "m");
+        const glm::vec3 kd = glm::radians(kr.vec3("rotation", -3600.0, 3600.0, glm::vec3(0.0f), "degrees"));
+        key.orientation = glm::angleAxis(kd.z, glm::vec3(0, 0, 1)) *
+                          glm::angleAxis(kd.y, glm::vec3(0, 1, 0)) * glm::angleAxis(kd.x, glm::vec3(1, 0, 0));
+        kr.finish();
+        if (!b.keyframes.empty() && !(key.time > b.keyframes.back().time))
+          throw InputError(describe(r.file(), field + ".time",
+                                    "must be later than the previous keyframe's (" +
+                                        std::to_string(b.keyframes.back().time) + " s)"));
+        b.keyframes.push_back(key);
+      }
+      b.followKeyframes(0.0);
+    }
+    b.velocity = r.vec3("velocity", -1e3, 1e3, b.velocity, "m/s");
+    b.angularVelocity = r.vec3("angular_velocity", -1e3, 1e3, b.angularVelocity, "rad/s");
   } else if (motion == "dynamic") {
     b.motion = BodyMotion::Dynamic;
     if (shape == BodyShape::OpenBox || shape == BodyShape::Bowl || shape == BodyShape::Tank)
@@ -130,6 +158,34 @@ Body readBody(FieldReader& r, BodyShape shape, const std::string& prefix, MeshCa
 }
 
 }  // namespace
+
+void Body::followKeyframes(double t) {
+  if (keyframes.empty()) return;
+  const auto next = std::upper_bound(keyframes.begin(), keyframes.end(), t,
+                                     [](double time, const Keyframe& k) { return time < k.time; });
+  if (next == keyframes.begin() || next == keyframes.end()) {
+    const Keyframe& k = next == keyframes.begin() ? keyframes.front() : keyframes.back();
+    position = k.position;
+    orientation = k.orientation;
+    velocity = glm::vec3(0.0f);
+    angularVelocity = glm::vec3(0.0f);
+    return;
+  }
+  const Keyframe& a = *(next - 1);
+  const Keyframe& b = *next;
+  const double span = b.time - a.time;
+  const float f = float((t - a.time) / span);
+  position = a.position + f * (b.position - a.position);
+  orientation = glm::normalize(glm::slerp(a.orientation, b.orientation, f));
+  velocity = (b.position - a.position) / float(span);
+  // The segment's constant spin: the turn from a to b (the shorter way, as slerp takes it) over its span.
+  glm::quat turn = b.orientation * glm::conjugate(a.orientation);
+  if (turn.w < 0.0f) turn = -turn;
+  const float angle = 2.0f * std::acos(std::clamp(turn.w, -1.0f, 1.0f));
+  const glm::vec3 axis(turn.x, turn.y, turn.z);
+  const float len = glm::length(axis);
+  angularVelocity = len > 1e-9f ? axis / len * (angle / float(span)) : glm::vec3(0.0f);
+}
 
 SceneBodies readBodies(const nlohmann::json& bodies, const std::string& file) {
   if (!bodies.is_array()) throw InputError(describe(file, "bodies", "expected an array of body objects"));

@@ -4,7 +4,10 @@
 //    "name": "..", "position": [..] (m), "rotation": [..] (degrees about x, then y, then z),
 //    "scale": 1, the shape's dimensions (below), "color": [..] (linear RGB),
 //    "motion": "static" | "kinematic" | "dynamic",
-//    kinematic: "velocity": [..] (m/s), "angular_velocity": [..] (rad/s), both constant;
+//    kinematic: "velocity": [..] (m/s), "angular_velocity": [..] (rad/s), both constant; or "keyframes":
+//      [{"time": t (s), "position": [..], "rotation": [..]}, ..] (at least two, times increasing): the pose
+//      is interpolated between them (positions linearly, orientations by slerp) and held after the last,
+//      and the fluid sees each segment's velocity and spin;
 //    dynamic: "density" (kg/m^3), "velocity": [..] (its centroid's) and "angular_velocity": [..] (rad/s;
 //    initial values),
 //    "restitution" (0..1) and "friction" (Coulomb's coefficient, 0..10) at contacts with the ground}
@@ -30,6 +33,13 @@ namespace eddy {
 
 enum class BodyMotion { Static, Kinematic, Dynamic };
 
+// A kinematic body's pose at a time.
+struct Keyframe {
+  double time = 0.0;  // s
+  glm::vec3 position{0.0f};
+  glm::quat orientation{1.0f, 0.0f, 0.0f, 0.0f};
+};
+
 struct Body {
   std::string name;
   ShapeGeometry geometry;  // already scaled
@@ -46,6 +56,7 @@ struct Body {
   // times volume; it stays isothermal inside); 0 = a thermostat, held at `temperature`.
   double heatCapacity = 0.0;
   glm::vec3 color{0.55f, 0.5f, 0.45f};
+  std::vector<Keyframe> keyframes;  // a kinematic body's path (empty: constant velocity and spin)
 
   glm::vec3 toLocal(const glm::vec3& x) const { return glm::conjugate(orientation) * (x - position); }
   glm::vec3 toWorld(const glm::vec3& p) const { return position + orientation * p; }
@@ -57,6 +68,9 @@ struct Body {
     return velocity + glm::cross(angularVelocity, x - position);
   }
   double mass() const { return density * geometry.volume(); }
+  // A keyframed body's pose at time t, with the velocity and spin of the segment that holds t (zero
+  // before the first key and after the last).
+  void followKeyframes(double t);
   BodyView view() const;
 };
 

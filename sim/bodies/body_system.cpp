@@ -516,7 +516,8 @@ glm::mat3 BodySystem::addedMass(std::size_t i, double ambientDensity) const {
   return float(ambientDensity) * (r * boundaries_[i].addedMass * glm::transpose(r));
 }
 
-void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density) {
+void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density,
+                         double t) {
   if (bodies_.empty()) return;
   const float h = float(dt);
   auto rotate = [](glm::quat q, const glm::vec3& w, float t) {
@@ -526,6 +527,10 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     Body& b = bodies_[i];
     if (b.motion == BodyMotion::Static) continue;
+    if (b.motion != BodyMotion::Dynamic && !b.keyframes.empty()) {
+      b.followKeyframes(t);
+      continue;
+    }
     if (b.motion != BodyMotion::Dynamic) {
       b.position += h * b.velocity;
       b.orientation = rotate(b.orientation, b.angularVelocity, h);

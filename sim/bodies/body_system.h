@@ -103,8 +103,9 @@ class BodySystem {
   // Moves every point closer than its margin to a body's surface onto that distance along the normal;
   // returns how many moved. Point i's margin is scale * radii[i], or `scale` when radii is empty.
   std::size_t pushOut(std::span<glm::vec3> points, float scale, std::span<const float> radii = {}) const;
-  // Advances kinematic and dynamic bodies over dt; `density` is the fluid's splatted density excess.
-  void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density);
+  // Advances kinematic and dynamic bodies over dt, to time t (s; a keyframed body takes its pose at t);
+  // `density` is the fluid's splatted density excess.
+  void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density, double t = 0.0);
   // Largest speed of any body's surface (m/s), for the time-step cap.
   float maxSurfaceSpeed() const;
   // The fluid's buoyancy on body i: -g times the fluid mass its volume displaces (N); with `torque`, also its

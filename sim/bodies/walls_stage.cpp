@@ -30,7 +30,7 @@ void WallsStage::run(SimState& state, StepContext& context) {
   if (!wall_ && !bodies) return;
   auto scope = context.profiler.scope("walls");
   Vortons& v = state.vortons;
-  if (bodies && context.dt > 0.0) bodies_->advance(context.dt, motion_, state.density);
+  if (bodies && context.dt > 0.0) bodies_->advance(context.dt, motion_, state.density, state.stats.time);
   if (wall_) {
     const Plane& p = *wall_;
     parallel::forEach(

@@ -13,7 +13,9 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "engine/scene.h"
 #include "sim/bodies/body_system.h"
+#include "sim/world.h"
 
 namespace eddy {
 namespace {
@@ -484,6 +486,92 @@ TEST(BodyDynamics, TiltedBoxDroppedOnAStaticBoxComesToRestFlatOnIt) {
   // Against a body the collocation points (0.04 m apart) stand for the surface: at the impact a corner
   // between them dips into the table by a few millimetres (measured 4.9 mm).
   EXPECT_GT(lowest, 0.2f - 1e-2f);
+}
+
+}  // namespace
+}  // namespace eddy
+
+namespace eddy {
+namespace {
+
+SceneBodies keyframed(const std::string& keys) {
+  return readBodies(
+      nlohmann::json::parse(R"([{"type": "box", "half_extents": [0.1, 0.1, 0.1], "motion": "kinematic",
+      "keyframes": )" + keys +
+                            "}]"),
+      "keys.json");
+}
+
+// A keyframed body follows its path: positions linear in time between the keys, orientations by slerp, the
+// fluid seeing each segment's velocity and spin, the last pose held.
+TEST(BodyKeyframes, PoseVelocityAndSpinFollowThePath) {
+  const std::string keys = R"([{"time": 0, "position": [0, 0, 0]},
+      {"time": 1, "position": [1, 0, 0], "rotation": [0, 90, 0]},
+      {"time": 3, "position": [1, 1, 0], "rotation": [0, 90, 0]}])";
+  BodySystem system;
+  system.load(keyframed(keys), 0.05f);
+  const BodyMotionSettings motion;
+  const UniformGrid<float> none;
+  const float pi = 3.14159265f;
+  struct Case {
+    double t;
+    glm::vec3 position, velocity, spin;
+    float turn;  // degrees about y
+  };
+  for (const Case& c : {Case{0.25, {0.25f, 0, 0}, {1, 0, 0}, {0, pi / 2, 0}, 22.5f},
+                        Case{0.5, {0.5f, 0, 0}, {1, 0, 0}, {0, pi / 2, 0}, 45.0f},
+                        Case{2.0, {1, 0.5f, 0}, {0, 0.5f, 0}, {0, 0, 0}, 90.0f},
+                        Case{5.0, {1, 1, 0}, {0, 0, 0}, {0, 0, 0}, 90.0f}}) {
+    system.advance(0.01, motion, none, c.t);
+    const Body& b = system.bodies()[0];
+    EXPECT_LT(glm::length(b.position - c.position), 1e-5f) << c.t;
+    EXPECT_LT(glm::length(b.velocity - c.velocity), 1e-5f) << c.t;
+    EXPECT_LT(glm::length(b.angularVelocity - c.spin), 1e-4f) << c.t;
+    const glm::quat expected = glm::angleAxis(glm::radians(c.turn), glm::vec3(0, 1, 0));
+    EXPECT_GT(std::abs(glm::dot(b.orientation, expected)), 1.0f - 1e-6f) << c.t;
+  }
+}
+
+// In a World the walls stage moves the body to its pose at the step's end, and the fluid is pushed out of it.
+TEST(BodyKeyframes, AWorldMovesTheBodyAlongItsPath) {
+  World w;
+  w.load(parseScene(R"({"version": 1, "name": "keys", "parameters": {"time.dt": 0.02, "grid.spacing": 0.03,
+      "walls.panel_spacing": 0.05},
+    "bodies": [{"type": "sphere", "radius": 0.1, "motion": "kinematic",
+                "keyframes": [{"time": 0, "position": [-0.5, 0, 0]}, {"time": 1, "position": [0.5, 0, 0]}]}],
+    "emitters": [{"type": "density_ball", "center": [0, 0, 0], "radius": 0.15, "density_excess": 10,
+                  "spacing": 0.03}]})",
+                    "keys.json"));
+  for (int n = 0; n < 25; ++n) w.step();
+  const Body& b = w.bodies().bodies()[0];
+  const double t = w.stats().time;
+  EXPECT_NEAR(b.position.x, -0.5 + t, 1e-5) << t;
+  EXPECT_NEAR(b.velocity.x, 1.0, 1e-5);
+  for (const glm::vec3& x : w.vortons().position) EXPECT_GE(b.distance(x), 0.0f);
+}
+
+TEST(BodyKeyframes, BadKeyframesNameTheField) {
+  auto message = [](const std::string& body) {
+    try {
+      readBodies(nlohmann::json::parse("[" + body + "]"), "keys.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string box = R"({"type": "box", "half_extents": [0.1, 0.1, 0.1], "motion": "kinematic", )";
+  const std::string late = message(box + R"("keyframes": [{"time": 1, "position": [0, 0, 0]},
+      {"time": 1, "position": [1, 0, 0]}]})");
+  EXPECT_NE(late.find("bodies[0].keyframes[1].time"), std::string::npos) << late;
+  const std::string one = message(box + R"("keyframes": [{"time": 0, "position": [0, 0, 0]}]})");
+  EXPECT_NE(one.find("bodies[0].keyframes"), std::string::npos) << one;
+  const std::string both =
+      message(box + R"("velocity": [1, 0, 0], "keyframes": [{"time": 0, "position": [0, 0, 0]},
+      {"time": 1, "position": [1, 0, 0]}]})");
+  EXPECT_NE(both.find("replaces velocity"), std::string::npos) << both;
+  const std::string missing =
+      message(box + R"("keyframes": [{"time": 0}, {"time": 1, "position": [1, 0, 0]}]})");
+  EXPECT_NE(missing.find("bodies[0].keyframes[0].position"), std::string::npos) << missing;
 }
 
 }  // namespace
