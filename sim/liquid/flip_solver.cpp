@@ -38,6 +38,16 @@ float squareInside(float a, float b, float c, float d) {
 
 constexpr int kExtrapolationLayers = 4;
 
+// The trilinear stencil of lattice coordinates q on a lattice of n points per axis: the lower corner i0
+// and the fractions f, q clamped just inside the lattice so that i0 + 1 is a point.
+void locate(const glm::vec3& q, const int n[3], int i0[3], float f[3]) {
+  for (int a = 0; a < 3; ++a) {
+    const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
+    i0[a] = int(std::floor(c));
+    f[a] = c - float(i0[a]);
+  }
+}
+
 }  // namespace
 
 void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid) {
@@ -253,11 +263,7 @@ glm::vec3 FlipSolver::sampleCells(const std::vector<glm::vec3>& field, const glm
   const int n[3] = {d.nx, d.ny, d.nz};
   int i0[3];
   float f[3];
-  for (int a = 0; a < 3; ++a) {
-    const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
-    i0[a] = int(std::floor(c));
-    f[a] = c - float(i0[a]);
-  }
+  locate(q, n, i0, f);
   glm::vec3 v(0.0f);
   for (int dz = 0; dz < 2; ++dz)
     for (int dy = 0; dy < 2; ++dy)
@@ -281,14 +287,12 @@ void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const g
     forSlabs([&](std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t o = begin; o < end; ++o) {
         const std::uint32_t p = order_[o];
+        // The component's faces sit on the cell boundaries along its own axis, at the centres across it.
+        glm::vec3 q;
+        for (int b = 0; b < 3; ++b) q[b] = (x[p][b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
         int i0[3];
         float f[3];
-        for (int b = 0; b < 3; ++b) {
-          const float q = (x[p][b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
-          const float c = std::clamp(q, 0.0f, float(n[b] - 1) - 1e-4f);
-          i0[b] = int(std::floor(c));
-          f[b] = c - float(i0[b]);
-        }
+        locate(q, n, i0, f);
         for (int dz = 0; dz < 2; ++dz)
           for (int dy = 0; dy < 2; ++dy)
             for (int dx = 0; dx < 2; ++dx) {
@@ -363,11 +367,7 @@ void FlipSolver::depositVolume(std::span<const glm::vec3> x, std::span<const flo
       const glm::vec3 q = (x[p] - d.min) / h - glm::vec3(0.5f);
       int i0[3];
       float f[3];
-      for (int a = 0; a < 3; ++a) {
-        const float c = std::clamp(q[a], 0.0f, float(n[a] - 1) - 1e-4f);
-        i0[a] = int(std::floor(c));
-        f[a] = c - float(i0[a]);
-      }
+      locate(q, n, i0, f);
       for (int dz = 0; dz < 2; ++dz)
         for (int dy = 0; dy < 2; ++dy)
           for (int dx = 0; dx < 2; ++dx) {
@@ -701,7 +701,8 @@ int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, cons
     applyPreconditioner(r_, z_);
     s_ = z_;
     double rho = dot(z_, r_);
-    std::vector<double> as(m);
+    std::vector<double>& as = as_;
+    as.resize(m);
     for (int it = 1; it <= s.maxIterations; ++it) {
       apply(s_, as);
       const double denom = dot(s_, as);

@@ -132,7 +132,7 @@ class FlipSolver {
   std::vector<int> slabOf_;                       // each particle's z-slab of cells
   std::vector<std::uint32_t> slabStart_, order_;  // the particles sorted by slab
   std::vector<std::size_t> cells_;                // unknown -> cell
-  std::vector<double> diag_, rhs_, precon_, r_, z_, s_, q_, solution_;
+  std::vector<double> diag_, rhs_, precon_, r_, z_, s_, q_, as_, solution_;
   std::vector<float> off_[3];  // -A between an unknown and its + neighbour along each axis
 };
 

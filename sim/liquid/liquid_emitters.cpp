@@ -1,6 +1,7 @@
 #include "sim/liquid/liquid_emitters.h"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include <glm/geometric.hpp>
@@ -69,10 +70,12 @@ void emitLiquid(const nlohmann::json& emitters, const std::string& file, const L
       i1[a] = std::clamp(int(std::ceil((rmax[a] - lo[a]) / s)), 0, n[a]);
       count *= double(std::max(i1[a] - i0[a], 0));
     }
-    if (double(out.size()) + count > double(budget.maxVortons) * (type == "liquid_ball" ? 1.91 : 1.0)) {
+    // A ball fills pi/6 of its bounding box.
+    const double estimate = type == "liquid_ball" ? count * std::numbers::pi / 6.0 : count;
+    if (double(out.size()) + estimate > double(budget.maxVortons)) {
       throw InputError(
           describe(file, where,
-                   "would make about " + std::to_string(std::llround(count)) +
+                   "would make about " + std::to_string(std::llround(estimate)) +
                        " liquid particles, more than the budget of " + std::to_string(budget.maxVortons) +
                        " (" + kRaiseVortonBudget + ", or increase liquid.spacing)"),
           {"liquid.spacing"});
@@ -94,7 +97,7 @@ void emitLiquid(const nlohmann::json& emitters, const std::string& file, const L
           out.add(x + jit, glm::vec3(0.0f), s, s * s * s, emission.densityExcess);
           velocity.push_back(u0);
         }
-    if (out.size() - before > budget.maxVortons || out.size() > budget.maxVortons) {
+    if (out.size() > budget.maxVortons) {
       throw InputError(
           describe(file, where,
                    "makes " + std::to_string(out.size()) + " particles in all, more than the budget of " +
