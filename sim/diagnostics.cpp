@@ -100,14 +100,17 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
   return d;
 }
 
-double liquidVolume(const UniformGrid<float>& sdf) {
+double liquidVolume(const UniformGrid<float>& sdf, const UniformGrid<float>* fluidFraction) {
   if (sdf.empty()) return 0.0;
   const float h = sdf.spacing();
+  const float* share =
+      fluidFraction && fluidFraction->geometry() == sdf.geometry() ? fluidFraction->data() : nullptr;
   const double inside = parallel::reduce(
       std::size_t(0), sdf.size(), 0.0,
       [&](std::size_t b, std::size_t e) {
         double acc = 0.0;
-        for (std::size_t i = b; i < e; ++i) acc += std::clamp(0.5f - sdf[i] / h, 0.0f, 1.0f);
+        for (std::size_t i = b; i < e; ++i)
+          acc += std::clamp(0.5f - sdf[i] / h, 0.0f, 1.0f) * (share ? share[i] : 1.0f);
         return acc;
       },
       [](double a, double b) { return a + b; }, 1 << 15);

@@ -30,6 +30,7 @@ Diagnostics computeDiagnostics(const Vortons& v, std::span<const glm::vec3> velo
                                const glm::vec3* wallPoint = nullptr);
 
 // Volume where sdf < 0, with each point's cell counted fractionally by a linear ramp over one cell width.
-double liquidVolume(const UniformGrid<float>& sdf);
+// With `fluidFraction` (same lattice; empty = none) each cell counts only its share outside the solids.
+double liquidVolume(const UniformGrid<float>& sdf, const UniformGrid<float>* fluidFraction = nullptr);
 
 }  // namespace eddy

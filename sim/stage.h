@@ -64,11 +64,13 @@ struct SimState {
   // heat or soot, and then the density excess is the buoyant one.
   std::vector<float> buoyantExcess;
   // Splatted with the density, on its lattice, when some vorton carries heat or soot (else empty):
-  UniformGrid<float> buoyancy;            // buoyantExcess (kg/m^3): the baroclinic term's density
-  UniformGrid<float> temperature;         // K above ambient
-  UniformGrid<float> smoke;               // kg/m^3
-  UniformGrid<float> flame;               // W/m^3
-  UniformGrid<float> sdf;                 // signed distance to the liquid surface (m)
+  UniformGrid<float> buoyancy;     // buoyantExcess (kg/m^3): the baroclinic term's density
+  UniformGrid<float> temperature;  // K above ambient
+  UniformGrid<float> smoke;        // kg/m^3
+  UniformGrid<float> flame;        // W/m^3
+  UniformGrid<float> sdf;          // signed distance to the liquid surface (m)
+  // A liquid beside solids: the share of each density point's cell that lies outside them (else empty).
+  UniformGrid<float> fluidFraction;
   UniformGrid<glm::vec3> velocityGrid;    // the tracers' velocity grid (tracers.velocity = grid), else empty
   std::vector<float> vorticityMagnitude;  // |omega| per vorton, for the renderer's overlay
   StepStats stats;

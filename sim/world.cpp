@@ -80,6 +80,7 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
   const LiquidSettings liquid = LiquidStage::bindings().read(params_);
   liquidMode_ = liquid.enabled;
   pipeline_ = liquidMode_ ? liquidPipeline_ : gasPipeline_;
+  surface_->setSolids({});
   if (scene.emitters.is_array()) {
     for (std::size_t n = 0; n < scene.emitters.size(); ++n) {
       const bool isLiquid = isLiquidEmitter(scene.emitters[n]);
@@ -141,6 +142,10 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
     emission.solid = solid;
     emitLiquid(scene.emitters, scene.path, emission, seed, budget_, v, initialVelocity_);
     maxExcess = emission.densityExcess;
+    if (wall || !bodies_.empty())
+      surface_->setSolids({solid, domain.min, domain.max(), 0.5f * domain.h});
+    else
+      surface_->setSolids({});
     if (!params_.isSet("grid.mode")) params_.setChoice("grid.mode", "fixed");
     if (!params_.isSet("grid.spacing")) params_.setReal("grid.spacing", domain.h);
     if (!params_.isSet("grid.min")) params_.setVec3("grid.min", domain.min + glm::vec3(0.5f * domain.h));

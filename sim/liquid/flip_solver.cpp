@@ -388,15 +388,19 @@ void FlipSolver::classify(const UniformGrid<float>& surface, std::span<const glm
         phi_[cell(i, j, k)] = surface.empty() ? 1.0f : surface.sample(d.cellCentre(i, j, k));
   });
   if (!hasBodies_) return;
-  // Next to a body the splatted density dips (the particles' kernels reach into the solid, which holds
-  // none), and the SDF would open a film of air between the liquid and the wall: a free surface under water.
-  // There a cell is liquid when the particles fill at least half of its open part.
+  // The surface stage carries the liquid on into the solids (so that it meets them square); for the
+  // solve a cell whose centre lies inside a body is the wall's side of its cut faces, liquid only by the
+  // test below.
+  // Next to a body a cell is liquid when the particles fill at least half of its open part: the particles
+  // keep a gap from the wall, and the SDF could open a film of air there, a free surface under water.
   depositVolume(x, vol);
   const float cellVolume = d.h * d.h * d.h;
   parallel::forRange(0, phi_.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t c = b; c < e; ++c)
+    for (std::size_t c = b; c < e; ++c) {
+      if (solidCentre_[c] < 0.0f) phi_[c] = std::max(phi_[c], 0.25f * d.h);
       if (solidCentre_[c] < 1.5f * d.h && fill_[c] >= 0.5f * cellVolume * cellOpen_[c])
         phi_[c] = std::min(phi_[c], -0.25f * d.h);
+    }
   });
 }
 

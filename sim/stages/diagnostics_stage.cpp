@@ -18,7 +18,7 @@ void DiagnosticsStage::run(SimState& state, StepContext& context) {
   StepStats& stats = state.stats;
   stats.diagnostics =
       computeDiagnostics(state.vortons, state.velocity, ambientDensity_, wall_ ? &wall_->point : nullptr);
-  stats.liquidVolume = liquidVolume(state.sdf);
+  stats.liquidVolume = liquidVolume(state.sdf, &state.fluidFraction);
   const float h = state.density.spacing();
   double mass = 0.0;
   for (float d : state.density.values()) mass += d;

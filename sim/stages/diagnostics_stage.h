@@ -1,8 +1,9 @@
 // The diagnostics stage: the invariants and measures of the step (total vorticity, impulses, kinetic energy
 // about the vorticity centroid, enstrophy, mass; liquid volume and grid mass from the grids), the density
 // at each tracer, the thermal totals (heat content, fuel, soot), and |omega| per vorton for the renderer's
-// overlay. Reads: vortons, velocity, density, sdf, tracers. Writes: stats.diagnostics, stats.liquidVolume,
-// stats.gridMass, stats.thermo.totals, tracers.density, vorticityMagnitude. Profiler row: diagnostics.
+// overlay. Reads: vortons, velocity, density, sdf, fluidFraction, tracers. Writes: stats.diagnostics,
+// stats.liquidVolume, stats.gridMass, stats.thermo.totals, tracers.density, vorticityMagnitude. Profiler row:
+// diagnostics.
 #pragma once
 
 #include <optional>

@@ -1,6 +1,14 @@
 #include "sim/stages/surface_stage.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <limits>
+
+#include <glm/common.hpp>
+#include <glm/vec3.hpp>
+
+#include "engine/parallel.h"
 
 namespace eddy {
 
@@ -66,6 +74,88 @@ const ParameterBindings<SurfaceStageSettings>& SurfaceStage::bindings() {
   return b;
 }
 
+void SurfaceStage::setSolids(SolidFill fill) {
+  fill_ = std::move(fill);
+  correctedGeometry_ = GridGeometry{};
+  correctedKernel_ = 0.0f;
+  wallCorrection_.clear();
+}
+
+void SurfaceStage::buildWallCorrection(const GridGeometry& g, SimState& state) {
+  correctedGeometry_ = g;
+  correctedKernel_ = settings_.kernelScale;
+  wallCorrection_.clear();
+  extension_.clear();
+  const float h = g.spacing, s = fill_.spacing, reach = settings_.kernelScale * s;
+  const GridShape& n = g.shape;
+  // Distance to the solids at every point; the points whose kernel support reaches a solid, or within the
+  // particles' exclusion gap of one (the emitters keep particles half a lattice spacing off the solids).
+  UniformGrid<float> distance(g);
+  parallel::forEach(0, std::size_t(n.nz), [&](std::size_t k) {
+    for (int j = 0; j < n.ny; ++j)
+      for (int i = 0; i < n.nx; ++i) distance.at(i, j, int(k)) = fill_.distance(g.position(i, j, int(k)));
+  });
+  const float band = reach + s;
+  state.fluidFraction.reset(g, 1.0f);
+  for (std::size_t p = 0; p < distance.size(); ++p)
+    state.fluidFraction[p] = std::clamp(0.5f + distance[p] / h, 0.0f, 1.0f);
+  // The fill: every lattice site outside the solids within reach of such a point, as the emitters place it.
+  const glm::ivec3 sites = glm::max(glm::ivec3(glm::round((fill_.max - fill_.min) / s)), glm::ivec3(0));
+  std::vector<std::vector<glm::vec3>> planes(std::size_t(sites.z));
+  parallel::forEach(0, std::size_t(sites.z), [&](std::size_t k) {
+    for (int j = 0; j < sites.y; ++j)
+      for (int i = 0; i < sites.x; ++i) {
+        const glm::vec3 x = fill_.min + s * glm::vec3(float(i) + 0.5f, float(j) + 0.5f, float(k) + 0.5f);
+        const float d = fill_.distance(x);
+        if (d >= 0.5f * s && d < band + reach + h) planes[k].push_back(x);
+      }
+  });
+  // The extension: each point within two cells inside a solid reads the density (trilinearly) one cell
+  // out from the wall along the distance's gradient.
+  for (int k = 0; k < n.nz; ++k)
+    for (int j = 0; j < n.ny; ++j)
+      for (int i = 0; i < n.nx; ++i) {
+        const std::size_t p = g.index(i, j, k);
+        const float d = distance[p];
+        if (!(d < 0.0f && d > -2.0f * h)) continue;
+        const glm::vec3 x = g.position(i, j, k);
+        const float e = 0.25f * h;
+        glm::vec3 normal;
+        for (int a = 0; a < 3; ++a) {
+          glm::vec3 step(0.0f);
+          step[a] = e;
+          normal[a] = fill_.distance(x + step) - fill_.distance(x - step);
+        }
+        if (!(glm::dot(normal, normal) > 0.0f)) continue;
+        const glm::vec3 q = g.toLattice(x + (h - d) * glm::normalize(normal));
+        const glm::ivec3 c =
+            glm::clamp(glm::ivec3(glm::floor(q)), glm::ivec3(0), glm::ivec3(n.nx - 2, n.ny - 2, n.nz - 2));
+        if (n.nx < 2 || n.ny < 2 || n.nz < 2) continue;
+        const glm::vec3 f = glm::clamp(q - glm::vec3(c), glm::vec3(0.0f), glm::vec3(1.0f));
+        Extension x8{p, {}, {}};
+        for (int corner = 0; corner < 8; ++corner) {
+          const int di = corner & 1, dj = (corner >> 1) & 1, dk = (corner >> 2) & 1;
+          x8.from[corner] = g.index(c.x + di, c.y + dj, c.z + dk);
+          x8.weight[corner] = (di ? f.x : 1.0f - f.x) * (dj ? f.y : 1.0f - f.y) * (dk ? f.z : 1.0f - f.z);
+        }
+        extension_.push_back(x8);
+      }
+  Vortons fill;
+  for (const auto& plane : planes)
+    for (const glm::vec3& x : plane) fill.add(x, glm::vec3(0.0f), s, s * s * s, 1.0f);
+  if (fill.empty()) return;
+  UniformGrid<float> share(g);
+  DensitySplatter().splat(fill, settings_.kernelScale, share);
+  // The factor is capped where a point inside a solid sees only a sliver of the fill: the liquid then
+  // reaches a little way into the wall (hidden by it) instead of amplifying the particles' noise there.
+  constexpr float kMinShare = 0.2f;
+  for (std::size_t p = 0; p < share.size(); ++p) {
+    if (!(std::abs(distance[p]) < band)) continue;
+    const float factor = 1.0f / std::max(share[p], kMinShare);
+    if (std::abs(factor - 1.0f) > 1e-5f) wallCorrection_.emplace_back(p, factor);
+  }
+}
+
 void SurfaceStage::run(SimState& state, StepContext& context) {
   Profiler& profiler = context.profiler;
   {
@@ -87,6 +177,25 @@ void SurfaceStage::run(SimState& state, StepContext& context) {
       splatter_.splat(v, settings_.kernelScale, state.density);
       for (UniformGrid<float>* grid : {&state.buoyancy, &state.temperature, &state.smoke, &state.flame})
         if (!grid->empty()) *grid = UniformGrid<float>();
+    }
+    if (fill_.distance) {
+      if (!(correctedGeometry_ == g) || correctedKernel_ != settings_.kernelScale ||
+          !(state.fluidFraction.geometry() == g))
+        buildWallCorrection(g, state);
+      for (const auto& [p, factor] : wallCorrection_) state.density[p] *= factor;
+      // Read every extension's source before writing any (a source may itself be extended).
+      extended_.resize(extension_.size());
+      for (std::size_t e = 0; e < extension_.size(); ++e) {
+        float value = 0.0f;
+        for (int c = 0; c < 8; ++c) value += extension_[e].weight[c] * state.density[extension_[e].from[c]];
+        extended_[e] = value;
+      }
+      for (std::size_t e = 0; e < extension_.size(); ++e) {
+        float& d = state.density[extension_[e].point];
+        d = std::max(d, extended_[e]);
+      }
+    } else if (!state.fluidFraction.empty()) {
+      state.fluidFraction = UniformGrid<float>();
     }
   }
   const SurfaceStats st = surface_.compute(state.density, settings_.surface(), state.sdf);

@@ -2,14 +2,24 @@
 // box), identify where it crosses surface.threshold, and fill the signed distance field (the chosen
 // distance fill). When the buoyancy stage left a buoyant excess per vorton, the same pass also splats it,
 // the temperature, the soot and the flame rate onto grids of the density's lattice (else those are empty).
+// A liquid beside solids (setSolids): a point near a wall gets only the part of each particle's kernel
+// that lies on the fluid side, so the density dips along every wall and the surface would open an air film
+// there. Each such point's density is divided by the splat, at that point, of a uniform fill of the
+// particles' lattice outside the solids (Shepard's normalization; exact beside a plane wall for a liquid
+// filling the fluid side uniformly); a point within two cells inside a solid then takes at least the
+// density one cell out from the wall along the normal, so that the liquid meets the wall square and fills
+// every cut cell's fluid part; and fluidFraction gets each cell's share outside the solids.
 // Parameters: splat.*, grid.*, surface.*.
-// Reads: vortons, buoyantExcess. Writes: density, buoyancy, temperature, smoke, flame, sdf, stats.surface,
-// stats.gridShape.
+// Reads: vortons, buoyantExcess. Writes: density, buoyancy, temperature, smoke, flame, sdf, fluidFraction,
+// stats.surface, stats.gridShape.
 // Profiler rows: splat, identify, eikonal.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -46,8 +56,31 @@ class SurfaceStage final : public Stage {
   void run(SimState& state, StepContext& context) override;
   const SurfaceStageSettings& settings() const { return settings_; }
 
+  // The solids a liquid meets and the lattice its particles are emitted on.
+  struct SolidFill {
+    std::function<float(const glm::vec3&)> distance;  // to the nearest solid (m), negative inside
+    glm::vec3 min{0.0f}, max{0.0f};                   // the box the particles' lattice fills
+    float spacing = 0.0f;                             // the lattice's spacing (m)
+  };
+  void setSolids(SolidFill fill);  // an empty `distance` removes them
+
  private:
+  void buildWallCorrection(const GridGeometry& g, SimState& state);
+
   SurfaceStageSettings settings_;
+  SolidFill fill_;
+  GridGeometry correctedGeometry_{};  // the lattice and kernel the correction below was built for
+  float correctedKernel_ = 0.0f;
+  std::vector<std::pair<std::size_t, float>> wallCorrection_;  // (point, factor) where the factor is not 1
+  // A point just inside a solid takes the density one cell out from the wall along its normal (at least):
+  // the liquid goes on into the wall and meets it square, so every cut cell's fluid part is inside it.
+  struct Extension {
+    std::size_t point;
+    std::size_t from[8];
+    float weight[8];
+  };
+  std::vector<Extension> extension_;
+  std::vector<float> extended_;
   DensitySplatter splatter_;
   LiquidSurface surface_;
 };

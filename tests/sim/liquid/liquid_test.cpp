@@ -56,6 +56,12 @@ TEST(Liquid, StillWaterAroundASubmergedSphere) {
     "bodies": [{"type": "sphere", "name": "rock", "position": [0.2, 0.08, 0.15], "radius": 0.07}],
     "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.2, 0.3]}]})"));
   const double v0 = w.stats().liquidVolume, depth = 0.2;
+  // The water's volume is the tank's below its surface less the sphere's: the surface stage's wall
+  // normalization keeps the splat from dipping along the sphere and the floor.
+  const double exact = 0.4 * 0.2 * 0.3 - 4.0 / 3.0 * 3.14159265358979 * 0.07 * 0.07 * 0.07;
+  std::printf("water around a sphere at rest: volume inside the surface %.6f m^3, exact %.6f (%+.3f%%)\n", v0,
+              exact, 100.0 * (v0 / exact - 1.0));
+  EXPECT_NEAR(v0 / exact, 1.0, 0.005);
   double mass = 0.0;
   for (float v : w.vortons().volume) mass += 1000.0 * v;
   while (w.stats().time < 2.0 - 1e-9) w.step();
