@@ -76,7 +76,16 @@ void World::writeState(ArchiveWriter& out) const {
   std::vector<glm::vec3> position, velocity, spin;
   std::vector<glm::quat> orientation;
   std::vector<double> temperature;  // changes for bodies with a heat capacity
+  // A dynamic body's last two samples of the flow it sits in (the fluid's acceleration comes from both).
+  std::vector<double> flowTime;
+  std::vector<glm::vec3> flowVelocity;
+  std::vector<glm::mat3> flowGradient;
   for (const Body& b : bodies) {
+    for (const Body::FlowSample* f : {&b.flow, &b.flowBefore}) {
+      flowTime.push_back(f->time);
+      flowVelocity.push_back(f->velocity);
+      flowGradient.push_back(f->gradient);
+    }
     temperature.push_back(b.temperature);
     position.push_back(b.position);
     orientation.push_back(b.orientation);
@@ -89,6 +98,9 @@ void World::writeState(ArchiveWriter& out) const {
   out.array(std::span<const glm::vec3>(velocity));
   out.array(std::span<const glm::vec3>(spin));
   out.array(std::span<const double>(temperature));
+  out.array(std::span<const double>(flowTime));
+  out.array(std::span<const glm::vec3>(flowVelocity));
+  out.array(std::span<const glm::mat3>(flowGradient));
   ops_.writeState(out);
   health_->writeState(out);
 }
@@ -135,6 +147,9 @@ void World::readState(ArchiveReader& in) {
   const auto velocity = in.array<glm::vec3>(count);
   const auto spin = in.array<glm::vec3>(count);
   const auto temperature = in.array<double>(count);
+  const auto flowTime = in.array<double>(2 * count);
+  const auto flowVelocity = in.array<glm::vec3>(2 * count);
+  const auto flowGradient = in.array<glm::mat3>(2 * count);
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (!std::isfinite(glm::dot(position[i], position[i])) ||
         !std::isfinite(glm::dot(velocity[i], velocity[i])))
@@ -146,6 +161,15 @@ void World::readState(ArchiveReader& in) {
     if (!(temperature[i] >= 0.0 && temperature[i] <= 1e4))
       throw InputError(describe(in.file(), "bodies", "holds a body temperature outside [0, 10^4] K"));
     bodies[i].temperature = temperature[i];
+    Body::FlowSample* samples[2] = {&bodies[i].flow, &bodies[i].flowBefore};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::size_t at = 2 * i + k;
+      const glm::mat3& g = flowGradient[at];
+      if (!std::isfinite(flowTime[at]) || !std::isfinite(glm::dot(flowVelocity[at], flowVelocity[at])) ||
+          !std::isfinite(glm::dot(g[0], g[0]) + glm::dot(g[1], g[1]) + glm::dot(g[2], g[2])))
+        throw InputError(describe(in.file(), "bodies", "holds a non-finite sample of a body's flow"));
+      *samples[k] = {flowTime[at], flowVelocity[at], g};
+    }
   }
   bodies_.setStates(bodies);
   bodyViews_ = bodies_.views();

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 #include <nlohmann/json_fwd.hpp>
 
@@ -57,6 +58,15 @@ struct Body {
   double heatCapacity = 0.0;
   glm::vec3 color{0.55f, 0.5f, 0.45f};
   std::vector<Keyframe> keyframes;  // a kinematic body's path (empty: constant velocity and spin)
+  // The flow a dynamic body sits in, at its centroid: the vortons' (with the plane's images) and the free
+  // stream's, without the bodies' own sources. Sampled at the end of every step; the last two samples
+  // give the fluid's acceleration there. time < 0: not sampled yet.
+  struct FlowSample {
+    double time = -1.0;
+    glm::vec3 velocity{0.0f};
+    glm::mat3 gradient{0.0f};  // column b = du/dx_b
+  };
+  FlowSample flow, flowBefore;
 
   glm::vec3 toLocal(const glm::vec3& x) const { return glm::conjugate(orientation) * (x - position); }
   glm::vec3 toWorld(const glm::vec3& p) const { return position + orientation * p; }

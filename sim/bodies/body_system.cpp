@@ -279,6 +279,7 @@ void BodySystem::place(std::size_t i, const glm::vec3& position, const glm::quat
   b.position = position;
   b.orientation = orientation;
   b.velocity = velocity;
+  b.flowBefore = Body::FlowSample{};  // the jump is the hand's, not the flow's
   // A fit that holds the plane's images holds them for where the body was: refit it without them (once),
   // so that the sweeps couple it to the plane wherever it goes.
   if (boundaries_[i].imaged) boundaries_[i].build(b.geometry, boundaries_[i].spacing, b.name, nullptr);
@@ -516,6 +517,35 @@ glm::mat3 BodySystem::addedMass(std::size_t i, double ambientDensity) const {
   return float(ambientDensity) * (r * boundaries_[i].addedMass * glm::transpose(r));
 }
 
+std::vector<glm::vec3> BodySystem::flowPoints() const {
+  std::vector<glm::vec3> points;
+  for (std::size_t i = 0; i < bodies_.size(); ++i)
+    if (bodies_[i].motion == BodyMotion::Dynamic) points.push_back(centroid(i));
+  return points;
+}
+
+void BodySystem::sampleFlow(double t, std::span<const glm::vec3> u, std::span<const glm::mat3> gradient) {
+  std::size_t k = 0;
+  for (Body& b : bodies_) {
+    if (b.motion != BodyMotion::Dynamic) continue;
+    if (k >= u.size()) break;
+    if (b.flow.time >= 0.0 && b.flow.time != t) b.flowBefore = b.flow;
+    b.flow = {t, u[k], k < gradient.size() ? gradient[k] : glm::mat3(0.0f)};
+    ++k;
+  }
+}
+
+glm::vec3 BodySystem::flowAcceleration(std::size_t i, const glm::vec3& centroidVelocity) const {
+  const Body& b = bodies_[i];
+  // Along the path: the last two samples' difference. With one sample the flow's time derivative is not
+  // known, and the convective part alone can point the wrong way (ahead of a travelling vortex the two
+  // nearly cancel), so the first step after a release or a drag takes none.
+  const double span = b.flow.time - b.flowBefore.time;
+  if (b.flow.time < 0.0 || b.flowBefore.time < 0.0 || !(span > 0.0)) return glm::vec3(0.0f);
+  const glm::vec3 alongPath = (b.flow.velocity - b.flowBefore.velocity) / float(span);
+  return alongPath + b.flow.gradient * (b.flow.velocity - centroidVelocity);
+}
+
 void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density,
                          double t) {
   if (bodies_.empty()) return;
@@ -541,11 +571,15 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
     const glm::vec3 arm = b.orientation * localCentroid;  // origin -> centroid
     glm::vec3 c = b.position + arm;
     glm::vec3 vc = b.velocity + glm::cross(b.angularVelocity, arm);
-    // (m + M_a) dV/dt = m g + B: the added mass on the left keeps a light body's step stable.
+    // (m + M_a) dV/dt = m g + B + (rho0 V + M_a) Du/Dt: the added mass on the left keeps a light body's
+    // step stable; the last term is the flow's push (Du/Dt from the samples, so explicit).
     const float m = float(b.mass());
     glm::vec3 torque(0.0f);
-    const glm::vec3 force = m * s.gravity + buoyancy(i, s, density, &torque, c);
-    const glm::mat3 translational = glm::mat3(m) + addedMass(i, s.ambientDensity);
+    const glm::mat3 added = addedMass(i, s.ambientDensity);
+    const glm::mat3 displaced(float(s.ambientDensity * b.geometry.volume()));
+    const glm::vec3 force =
+        m * s.gravity + buoyancy(i, s, density, &torque, c) + (displaced + added) * flowAcceleration(i, vc);
+    const glm::mat3 translational = glm::mat3(m) + added;
     vc += h * (glm::inverse(translational) * force);
     // dL/dt = torque for L = I w (world frame); w follows from L and the turned inertia tensor. The turn is
     // the midpoint rule's (by the spin at the half-turned orientation), second order in h.

@@ -17,8 +17,14 @@
 // with which a dynamic body's translation is integrated implicitly (stable for bodies lighter than the
 // fluid), under gravity and the buoyancy of the fluid's density field integrated over the body. Its rotation
 // follows Euler's equations about its centroid (the angular momentum I w is advanced by the buoyancy's and
-// the contacts' torques, then w = I^-1 L in the new orientation, so a free body keeps L exactly); the fluid's
-// added inertia to rotation and its vortical force and torque are not modelled.
+// the contacts' torques, then w = I^-1 L in the new orientation, so a free body keeps L exactly).
+//
+// The flow the vortons make moves a dynamic body by the inviscid force of an accelerating, non-uniform
+// stream on a body small against the flow's scale (Auton, Hunt & Prud'homme 1988; the inviscid part of
+// Maxey & Riley 1983): F = (rho0 V + M_a) Du/Dt, Du/Dt the fluid's acceleration at the centroid without
+// the body. So a neutrally buoyant body moves as a fluid particle, a light one is drawn into a vortex's
+// low-pressure core and a heavy one is flung out. The fluid's added inertia to rotation and the torque of
+// the flow are not modelled; nor is drag (the walls are free-slip).
 #pragma once
 
 #include <cstdint>
@@ -106,6 +112,16 @@ class BodySystem {
   // Advances kinematic and dynamic bodies over dt, to time t (s; a keyframed body takes its pose at t);
   // `density` is the fluid's splatted density excess.
   void advance(double dt, const BodyMotionSettings& s, const UniformGrid<float>& density, double t = 0.0);
+  // The centroids of the dynamic bodies, in body order: where the velocity stage samples the flow they sit
+  // in (Body::flow).
+  std::vector<glm::vec3> flowPoints() const;
+  // Takes that flow at flowPoints() at time t (u with the free stream, grad u). A sample at the time of the
+  // last one replaces it (the same state rebuilt); a later one moves it to Body::flowBefore.
+  void sampleFlow(double t, std::span<const glm::vec3> u, std::span<const glm::mat3> gradient);
+  // The fluid's acceleration Du/Dt at body i's centroid, moving at `centroidVelocity`: the change of the
+  // sampled u along the body's path, d/dt = d/dt|x + V . grad, plus (u - V) . grad u. Zero until two
+  // samples exist.
+  glm::vec3 flowAcceleration(std::size_t i, const glm::vec3& centroidVelocity) const;
   // Largest speed of any body's surface (m/s), for the time-step cap.
   float maxSurfaceSpeed() const;
   // The fluid's buoyancy on body i: -g times the fluid mass its volume displaces (N); with `torque`, also its

@@ -77,7 +77,7 @@ void IntegrateStage::run(SimState& state, StepContext& context) {
   // The free stream the bodies' no-through condition sees is the vortons' wind.
   velocity_.setFreeStream(operations_.wind(ParticleTarget::Vortons));
   if (!velocity_.current(n, state.velocity.size()))
-    velocity_.atVortons(v, true, state.velocity, state.gradient, context.profiler, step);
+    velocity_.atVortons(v, true, state.velocity, state.gradient, context.profiler, step, state.stats.time);
   const Tableau& tab = settings_.stages == 3 ? kKutta3 : kMidpoint;
 
   // CFL cap from the velocity and its gradient at the start of the step.

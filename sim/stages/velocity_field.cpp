@@ -66,32 +66,43 @@ const Vortons& VelocityField::withWall(const Vortons& sources) {
 }
 
 void VelocityField::evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
-                             std::span<glm::mat3> g, Profiler& profiler) {
+                             std::span<glm::mat3> g, Profiler& profiler, double flowTime) {
   if (!bodies_) {
     solver_->computeVelocity(sources, at, u, g);
     return;
   }
-  // One solve at the targets and the bodies' collocation points together (one tree or one lattice).
+  // One solve at the targets, the bodies' collocation points and the dynamic bodies' centroids together
+  // (one tree or one lattice).
   const std::span<const glm::vec3> colloc = bodies_->collocationPoints();
+  const std::vector<glm::vec3> probes =
+      flowTime >= 0.0 && !g.empty() ? bodies_->flowPoints() : std::vector<glm::vec3>();
   combined_.assign(at.begin(), at.end());
   combined_.insert(combined_.end(), colloc.begin(), colloc.end());
+  combined_.insert(combined_.end(), probes.begin(), probes.end());
   combinedVelocity_.resize(combined_.size());
   if (!g.empty()) combinedGradient_.resize(combined_.size());
   solver_->computeVelocity(sources, combined_, combinedVelocity_,
                            g.empty() ? std::span<glm::mat3>() : std::span<glm::mat3>(combinedGradient_));
   auto scope = profiler.scope("bodies");
-  bodies_->solve(std::span<const glm::vec3>(combinedVelocity_).subspan(at.size()), freeStream_);
+  if (!probes.empty()) {
+    const std::size_t first = at.size() + colloc.size();
+    std::vector<glm::vec3> flow(combinedVelocity_.begin() + std::ptrdiff_t(first), combinedVelocity_.end());
+    for (glm::vec3& f : flow) f += freeStream_;
+    bodies_->sampleFlow(flowTime, flow, std::span<const glm::mat3>(combinedGradient_).subspan(first));
+  }
+  bodies_->solve(std::span<const glm::vec3>(combinedVelocity_).subspan(at.size(), colloc.size()),
+                 freeStream_);
   std::copy_n(combinedVelocity_.begin(), at.size(), u.begin());
   if (!g.empty()) std::copy_n(combinedGradient_.begin(), at.size(), g.begin());
   bodies_->addVelocity(std::span<const glm::vec3>(combined_).first(at.size()), u, g);
 }
 
 void VelocityField::atVortons(const Vortons& sources, bool isState, std::vector<glm::vec3>& u,
-                              std::vector<glm::mat3>& g, Profiler& profiler, std::int64_t step) {
+                              std::vector<glm::mat3>& g, Profiler& profiler, std::int64_t step, double time) {
   auto scope = profiler.scope("velocity");
   u.resize(sources.size());
   g.resize(sources.size());
-  evaluate(withWall(sources), sources.position, u, g, profiler);
+  evaluate(withWall(sources), sources.position, u, g, profiler, isState ? time : -1.0);
   latticeAtVortons_ = isState;
   bodiesAtState_ = isState;
   if (isState) stale_ = false;

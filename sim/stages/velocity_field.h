@@ -64,9 +64,10 @@ class VelocityField {
   // Whether the state's cached velocity was computed by the current solver for `count` vortons.
   bool current(std::size_t count, std::size_t cached) const { return solver_ && !stale_ && cached == count; }
   // u and grad u induced by `sources` at their own positions. `isState`: the sources are the state's own
-  // vortons (then a poisson lattice holds x_n's field, which the tracer grid reads back).
+  // vortons (then a poisson lattice holds x_n's field, which the tracer grid reads back, and the same solve
+  // samples the flow at the dynamic bodies' centroids for BodySystem::sampleFlow, at time `time`).
   void atVortons(const Vortons& sources, bool isState, std::vector<glm::vec3>& u, std::vector<glm::mat3>& g,
-                 Profiler& profiler, std::int64_t step);
+                 Profiler& profiler, std::int64_t step, double time = 0.0);
   // u induced by `sources` at `at` (the tracers, direct mode).
   void atPoints(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> out,
                 Profiler& profiler);
@@ -92,9 +93,10 @@ class VelocityField {
   bool bodiesAtState_ = false;  // the bodies' sources were last fitted to the state's vortons
   std::vector<glm::vec3> combined_, combinedVelocity_;
   std::vector<glm::mat3> combinedGradient_;
-  // The solver's field of `sources` at `at`, with the bodies' sources fitted to it and added.
+  // The solver's field of `sources` at `at`, with the bodies' sources fitted to it and added. With
+  // `flowTime` >= 0 (and a gradient asked for) it also samples the dynamic bodies' flow.
   void evaluate(const Vortons& sources, std::span<const glm::vec3> at, std::span<glm::vec3> u,
-                std::span<glm::mat3> g, Profiler& profiler);
+                std::span<glm::mat3> g, Profiler& profiler, double flowTime = -1.0);
   // `sources`, or them and their images when there is a wall.
   const Vortons& withWall(const Vortons& sources);
 };
@@ -105,14 +107,15 @@ namespace eddy {
 
 // The velocity stage: u and grad u at the vortons' new positions x_{n+1}, which the diagnostics use and the
 // next step's integrate stage takes as its first Runge-Kutta stage. The field is configured by its owner.
-// Reads: vortons. Writes: velocity, gradient. Profiler row: velocity.
+// Reads: vortons. Writes: velocity, gradient, the dynamic bodies' flow samples. Profiler row: velocity.
 class VelocityStage final : public Stage {
  public:
   explicit VelocityStage(VelocityField& field) : field_(field) {}
   const char* name() const override { return "velocity"; }
   void configure(const ParameterSet&) override {}
   void run(SimState& state, StepContext& context) override {
-    field_.atVortons(state.vortons, true, state.velocity, state.gradient, context.profiler, state.stats.step);
+    field_.atVortons(state.vortons, true, state.velocity, state.gradient, context.profiler, state.stats.step,
+                     state.stats.time);
   }
 
  private:

@@ -271,6 +271,78 @@ TEST(BodyFlow, AddedMassOfASphereIsHalfItsDisplacedMass) {
               m[1][1] / half, m[2][2] / half);
 }
 
+// The flow moves a dynamic body: a small sphere in the flow ahead of a vortex ring, started with the fluid's
+// velocity there, accelerates at dV/dt = (rho_f + rho_f / 2) / (rho_s + rho_f / 2) Du/Dt (Auton, Hunt &
+// Prud'homme 1988; the inviscid Maxey-Riley equation), Du/Dt the fluid's acceleration, measured
+// independently as that of a tracer released at the same point in the same flow without the sphere; a
+// neutrally buoyant one moves with that tracer. The body's Du/Dt is the change of the flow it samples at
+// the end of each step, so it starts one step late: the window starts after that step.
+TEST(BodyFlow, SphereInAVortexRingsFlowAcceleratesWithTheFluidByItsDensityRatio) {
+  const glm::vec3 start(0.2f, 0.05f, 0.0f);
+  const double dt = 0.004;
+  const int steps = 25;
+  auto scene = [&](const std::string& bodies) {
+    return parseScene(R"({"version": 1, "name": "ring-and-ball", "parameters": {"fluid.gravity": [0, 0, 0],
+      "fluid.ambient_density": 1000, "time.dt": )" +
+                          std::to_string(dt) + R"(, "time.cfl": 0, "remesh.period": 0,
+      "velocity.solver": "treecode", "velocity.theta": 0.4, "walls.panel_spacing": 0.006},
+      "emitters": [{"type": "vortex_ring", "center": [0, -0.3, 0], "axis": [0, 1, 0], "ring_radius": 0.3,
+                    "core_radius": 0.07, "circulation": 1.0, "vortons": 3000}],
+      "bodies": [)" + bodies +
+                          "]}",
+                      "ring-and-ball.json");
+  };
+  auto ball = [&](double ratio, const glm::vec3& u) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  R"({"type": "sphere", "radius": 0.03, "motion": "dynamic", "position": [%.9g, %.9g, %.9g],
+                      "density": %.9g, "velocity": [%.9g, %.9g, %.9g]})",
+                  start.x, start.y, start.z, 1000.0 * ratio, u.x, u.y, u.z);
+    return scene(text);
+  };
+  // The fluid's acceleration at `start`: a tracer's velocity (from its positions) over the same steps.
+  World fluid;
+  fluid.load(scene(""));
+  Tracers t;
+  t.add(start);
+  fluid.setTracers(t);
+  std::vector<glm::dvec3> path{glm::dvec3(start)};
+  for (int n = 0; n < steps; ++n) {
+    fluid.step();
+    path.push_back(glm::dvec3(fluid.tracers().position[0]));
+  }
+  const glm::dvec3 first = (path[2] - path[1]) / dt, last = (path[steps] - path[steps - 1]) / dt;
+  const glm::dvec3 fluidAcceleration = (last - first) / (double(steps - 2) * dt);
+  ASSERT_GT(glm::length(fluidAcceleration), 0.1);
+  // The flow at `start` at t = 0 (the body at rest samples it when the world loads).
+  World probe;
+  probe.load(ball(1.0, glm::vec3(0.0f)));
+  const glm::vec3 u0 = probe.bodies().bodies()[0].flow.velocity;
+  for (double ratio : {0.5, 1.0, 2.0}) {
+    World w;
+    w.load(ball(ratio, u0));
+    w.step();
+    const glm::dvec3 v1(w.bodies().bodies()[0].velocity);
+    for (int n = 1; n < steps; ++n) w.step();
+    const Body& b = w.bodies().bodies()[0];
+    const glm::dvec3 a = (glm::dvec3(b.velocity) - v1) / (double(steps - 1) * dt);
+    const glm::dvec3 expected = 1.5 / (ratio + 0.5) * fluidAcceleration;
+    const double error = glm::length(a - expected) / glm::length(expected);
+    const double apart = glm::length(glm::dvec3(b.position) - path[steps]),
+                 travel = glm::length(path[steps] - path[0]);
+    std::printf(
+        "[ measured ] sphere rho_s/rho_f = %.1f in a ring's flow: dV/dt (%.3f, %.3f, %.3f) m/s^2 against "
+        "1.5 / (%.1f + 0.5) Du/Dt = (%.3f, %.3f, %.3f): error %.2f%%; %.2f%% of its travel from the "
+        "tracer\n",
+        ratio, a.x, a.y, a.z, ratio, expected.x, expected.y, expected.z, 100.0 * error,
+        100.0 * apart / travel);
+    EXPECT_LT(error, 0.05);
+    if (ratio == 1.0) {
+      EXPECT_LT(apart, 0.01 * travel);
+    }
+  }
+}
+
 TEST(Bodies, BadInputNamesTheFieldAndTheAllowedRange) {
   auto message = [](const nlohmann::json& body) {
     try {
