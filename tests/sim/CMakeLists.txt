@@ -13,4 +13,9 @@ add_executable(stability_tests stability_test.cpp bodies/bodies_physics_test.cpp
 target_link_libraries(stability_tests PRIVATE eddy_sim GTest::gtest_main)
 eddy_module_root(stability_tests tests PRIVATE)
 target_compile_definitions(stability_tests PRIVATE EDDY_ASSET_DIR="${EDDY_ASSET_DIR}")
-gtest_discover_tests(stability_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS physics TIMEOUT 300)
+# The shipped scenes' 1000-step runs are the longest physics tests and are parallel throughout: ctest gives
+# each both cores (PROCESSORS 2) instead of running it beside another test.
+gtest_discover_tests(stability_tests DISCOVERY_TIMEOUT 30 TEST_FILTER "-Scenes/ShippedScene.*"
+                     PROPERTIES LABELS physics TIMEOUT 300)
+gtest_discover_tests(stability_tests DISCOVERY_TIMEOUT 30 TEST_FILTER "Scenes/ShippedScene.*"
+                     PROPERTIES LABELS physics TIMEOUT 300 PROCESSORS 2)
