@@ -517,6 +517,11 @@ glm::mat3 BodySystem::addedMass(std::size_t i, double ambientDensity) const {
   return float(ambientDensity) * (r * boundaries_[i].addedMass * glm::transpose(r));
 }
 
+double sphereDragCoefficient(double reynolds) {
+  if (!(reynolds > 0.0)) return 0.0;
+  return reynolds < 1000.0 ? 24.0 / reynolds * (1.0 + 0.15 * std::pow(reynolds, 0.687)) : 0.44;
+}
+
 std::vector<glm::vec3> BodySystem::flowPoints() const {
   std::vector<glm::vec3> points;
   for (std::size_t i = 0; i < bodies_.size(); ++i)
@@ -579,8 +584,22 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
     const glm::mat3 displaced(float(s.ambientDensity * b.geometry.volume()));
     const glm::vec3 force =
         m * s.gravity + buoyancy(i, s, density, &torque, c) + (displaced + added) * flowAcceleration(i, vc);
-    const glm::mat3 translational = glm::mat3(m) + added;
-    vc += h * (glm::inverse(translational) * force);
+    glm::mat3 translational = glm::mat3(m) + added;
+    if (s.drag && s.ambientDensity > 0.0) {
+      // F = -k (V - u) with k = rho0 C_D A |V - u| / 2 of the equivalent sphere, at this step's |V - u|;
+      // implicit in V: (M + k dt) V' = M V + dt (F + k u).
+      const double diameter = std::cbrt(6.0 * b.geometry.volume() / 3.14159265358979323846);
+      const glm::vec3 u = b.flow.time >= 0.0 ? b.flow.velocity : glm::vec3(0.0f);
+      const double slip = glm::length(vc - u);
+      const double reynolds = slip * diameter / s.dragViscosity;
+      // C_D |w| stays finite as Re -> 0 (Stokes: 24 nu / d).
+      const double cdSlip = reynolds > 0.0 ? sphereDragCoefficient(reynolds) * slip : 0.0;
+      const float k =
+          float(0.5 * s.ambientDensity * cdSlip * 0.25 * 3.14159265358979323846 * diameter * diameter);
+      vc = glm::inverse(translational + glm::mat3(k * h)) * (translational * vc + h * (force + k * u));
+    } else {
+      vc += h * (glm::inverse(translational) * force);
+    }
     // dL/dt = torque for L = I w (world frame); w follows from L and the turned inertia tensor. The turn is
     // the midpoint rule's (by the spin at the half-turned orientation), second order in h.
     // In double: the stored float spin is then the step's only rounding of L.

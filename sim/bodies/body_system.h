@@ -23,8 +23,11 @@
 // stream on a body small against the flow's scale (Auton, Hunt & Prud'homme 1988; the inviscid part of
 // Maxey & Riley 1983): F = (rho0 V + M_a) Du/Dt, Du/Dt the fluid's acceleration at the centroid without
 // the body. So a neutrally buoyant body moves as a fluid particle, a light one is drawn into a vortex's
-// low-pressure core and a heavy one is flung out. The fluid's added inertia to rotation and the torque of
-// the flow are not modelled; nor is drag (the walls are free-slip).
+// low-pressure core and a heavy one is flung out. The walls are free-slip, so the fluid makes no drag of
+// its own; with BodyMotionSettings::drag a dynamic body takes the standard drag curve's force against its
+// velocity relative to that flow, integrated implicitly (a light body's response time can be shorter than
+// a step). That drag's momentum is not given back to the fluid (the wake it stands for is not made). The
+// fluid's added inertia to rotation and the torque of the flow are not modelled.
 #pragma once
 
 #include <cstdint>
@@ -75,7 +78,16 @@ struct BodyBoundary {
 struct BodyMotionSettings {
   glm::vec3 gravity{0.0f, -9.81f, 0.0f};
   double ambientDensity = 1000.0;
+  // The drag of the boundary layer and wake the free-slip fluid does not resolve: the standard drag curve
+  // of the body's volume-equivalent sphere (Schiller & Naumann 1933), at Reynolds numbers of this
+  // kinematic viscosity (m^2/s).
+  bool drag = false;
+  double dragViscosity = 1e-6;
 };
+
+// The standard drag curve of a sphere (Schiller & Naumann 1933, as in Clift, Grace & Weber 1978):
+// C_D = 24 / Re (1 + 0.15 Re^0.687) up to Re = 1000, 0.44 above (Newton's regime).
+double sphereDragCoefficient(double reynolds);
 
 class BodySystem {
  public:

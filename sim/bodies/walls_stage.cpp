@@ -5,6 +5,13 @@
 
 namespace eddy {
 
+namespace {
+const Choices<bool>& dragModels() {
+  static const Choices<bool> table("bodies.drag", {{"none", false}, {"sphere", true}});
+  return table;
+}
+}  // namespace
+
 const ParameterBindings<WallSettings>& WallsStage::bindings() {
   using S = WallSettings;
   static const auto b =
@@ -14,7 +21,14 @@ const ParameterBindings<WallSettings>& WallsStage::bindings() {
           .real("walls.panel_spacing", &S::panelSpacing, 0.0, 10.0, "m",
                 "Spacing of the no-through collocation points on the bodies' surfaces; 0 takes the vortons' "
                 "median core radius (coarsened for a body that would need more than 3000 points). Read when "
-                "the scene loads.");
+                "the scene loads.")
+          .choice("bodies.drag", &S::drag, dragModels(),
+                  "Drag on dynamic bodies: sphere = the standard drag curve of the body's volume-equivalent "
+                  "sphere against its velocity through the flow (the free-slip fluid makes none of its own; "
+                  "docs/bodies.md); none = inviscid.")
+          .real("bodies.drag_viscosity", &S::dragViscosity, 1e-8, 1.0, "m^2/s",
+                "Kinematic viscosity of the drag's Reynolds number (water 1e-6, air 1.5e-5); the vortons' "
+                "fluid.viscosity is a numerical one and is not used.");
   return b;
 }
 
@@ -23,6 +37,8 @@ void WallsStage::configure(const ParameterSet& p) {
   const VorticitySettings v = VorticitySource::bindings().read(p);
   motion_.gravity = v.gravity;
   motion_.ambientDensity = v.ambientDensity;
+  motion_.drag = settings_.drag;
+  motion_.dragViscosity = settings_.dragViscosity;
 }
 
 void WallsStage::run(SimState& state, StepContext& context) {

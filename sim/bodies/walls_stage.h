@@ -5,7 +5,8 @@
 // far through a wall (the images and the bodies' sources make the normal velocity vanish there); what this
 // catches is the Runge-Kutta step's overshoot near a surface, the remesh lattice's nodes inside a solid,
 // emission or expansion that puts particles there, and a moving body's sweep.
-// Parameters: walls.margin, walls.panel_spacing (read by the World when it builds the bodies).
+// Parameters: walls.margin, walls.panel_spacing (read by the World when it builds the bodies), bodies.drag,
+// bodies.drag_viscosity.
 // Reads: vortons, tracers, density. Writes: vortons (position), tracers (position), the bodies' motion.
 // Profiler row: walls.
 #pragma once
@@ -22,6 +23,8 @@ namespace eddy {
 struct WallSettings {
   float margin = 0.5f;        // core radii
   float panelSpacing = 0.0f;  // m; 0 = the vortons' median core radius
+  bool drag = true;           // bodies.drag = sphere
+  double dragViscosity = 1e-6;
 };
 
 class WallsStage final : public Stage {

@@ -42,7 +42,7 @@ TEST(Bodies, ReleasedSphereAcceleratesAtTheAddedMassRate) {
   for (double ratio : {2.0, 0.5}) {
     const std::string text =
         R"({"version": 1, "name": "release", "parameters": {"fluid.gravity": [0, -9.81, 0],
-        "fluid.ambient_density": 1000, "time.dt": 0.005, "walls.panel_spacing": 0.02},
+        "fluid.ambient_density": 1000, "time.dt": 0.005, "walls.panel_spacing": 0.02, "bodies.drag": "none"},
         "bodies": [{"type": "sphere", "radius": 0.1, "motion": "dynamic", "density": )" +
         std::to_string(1000.0 * ratio) + R"(}], "emitters": []})";
     World w;

@@ -343,6 +343,40 @@ TEST(BodyFlow, SphereInAVortexRingsFlowAcceleratesWithTheFluidByItsDensityRatio)
   }
 }
 
+// With bodies.drag = sphere a sphere released from rest in still water approaches its terminal velocity as
+// the closed form of (m + M_a) dV/dt = (m - rho V) g - rho C_D A V^2 / 2 with Newton's C_D = 0.44 (the
+// Reynolds number passes 1000 within the first millimetre a second): V = V_t tanh(g' t / V_t),
+// g' = (rho_s - rho_f) g / (rho_s + rho_f / 2), V_t^2 = 2 (m - rho V) g / (rho C_D A).
+TEST(BodyDynamics, SphereReleasedInWaterReachesTheDragCurvesTerminalVelocity) {
+  for (double ratio : {2.0, 0.5}) {
+    const std::string text =
+        R"({"version": 1, "name": "terminal", "parameters": {"fluid.gravity": [0, -9.81, 0],
+        "fluid.ambient_density": 1000, "time.dt": 0.005, "walls.panel_spacing": 0.02,
+        "bodies.drag": "sphere", "bodies.drag_viscosity": 1e-6},
+        "bodies": [{"type": "sphere", "radius": 0.1, "motion": "dynamic", "density": )" +
+        std::to_string(1000.0 * ratio) + R"(}], "emitters": []})";
+    World w;
+    w.load(parseScene(text, "terminal.json"));
+    const double r = 0.1, volume = 4.0 / 3.0 * kPi * r * r * r, area = kPi * r * r;
+    const double weight = (ratio - 1.0) * 1000.0 * volume * 9.81;  // net downward force at rest (N)
+    const double terminal = std::sqrt(2.0 * std::abs(weight) / (1000.0 * 0.44 * area));
+    const double accel = std::abs(weight) / ((ratio + 0.5) * 1000.0 * volume);
+    double worst = 0.0;
+    while (w.stats().time < 1.5 - 1e-9) {
+      w.step();
+      const double t = w.stats().time, v = std::abs(double(w.bodies().bodies()[0].velocity.y));
+      const double exact = terminal * std::tanh(accel * t / terminal);
+      worst = std::max(worst, std::abs(v - exact) / terminal);
+    }
+    const double v = std::abs(double(w.bodies().bodies()[0].velocity.y));
+    std::printf(
+        "[ measured ] rho_s/rho_f = %.1f, R = 0.1 m in water: speed %.4f m/s after %.2f s, terminal %.4f; "
+        "largest error against V_t tanh(g' t / V_t) %.2f%% of V_t\n",
+        ratio, v, w.stats().time, terminal, 100.0 * worst);
+    EXPECT_LT(worst, 0.01);
+  }
+}
+
 TEST(Bodies, BadInputNamesTheFieldAndTheAllowedRange) {
   auto message = [](const nlohmann::json& body) {
     try {
