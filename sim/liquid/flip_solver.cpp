@@ -627,7 +627,15 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
           const std::size_t loCell = cell(ijk[0], ijk[1], ijk[2]);
           const bool lo = row_[loCell] >= 0, hi = row_[hiCell] >= 0;
           if (!lo && !hi) {
-            valid[id] = weight_[a][id] > 1e-6f;
+            // Between two empty cells: in the air the transferred velocity goes on ballistically; beside a
+            // body's inside it is the wall's (extrapolated and made tangent below), else gravity would
+            // accelerate it into the wall step after step and the particles next to it would follow.
+            if (solidCentre_[loCell] < 0.0f || solidCentre_[hiCell] < 0.0f) {
+              vel_[a][id] = 0.0f;
+              valid[id] = 0;
+            } else {
+              valid[id] = weight_[a][id] > 1e-6f;
+            }
             continue;
           }
           auto ghost = [&](std::size_t in, std::size_t out) {
@@ -825,7 +833,10 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
     }
     const float open = cellOpen_[c];
     double e = double(fill_[c] / (cellVolume * open)) - 1.0;
-    if (surface) e = std::max(e, 0.0);
+    // Next to a body the particles keep their gap from the wall, and a cut cell's deposit is shared with
+    // its neighbours inside the solid: its fill reads low at rest. Pulling particles in there would move
+    // water from the surface above and start waves, so such cells, like those at the surface, only push.
+    if (surface || (hasBodies_ && solidCentre_[c] < 1.5f * h)) e = std::max(e, 0.0);
     worst = std::max(worst, e);
     rhs_[r] = double(h) * double(s.densityRelaxation) * e;
   }

@@ -44,9 +44,8 @@ TEST(Liquid, StillWaterStaysStillAndFlat) {
 }
 
 // Still water around a submerged sphere resting on the floor: hydrostatic rest next to a curved, cut-cell
-// wall. It is not at rest to the open tank's 1e-3 sqrt(g H): cut cells leave currents of about 2e-2 sqrt(g H)
-// at the particles nearest the sphere (docs/liquid.md), held here at 3e-2; the flow's energy is 5e-7 of the
-// water's potential energy scale m g H, held at 2e-6.
+// wall, held to the open tank's bound (max speed <= 1e-3 sqrt(g H)), its kinetic energy to 1e-10 of the
+// water's potential energy scale m g H, and its volume.
 TEST(Liquid, StillWaterAroundASubmergedSphere) {
   World w;
   w.load(parse(
@@ -72,8 +71,8 @@ TEST(Liquid, StillWaterAroundASubmergedSphere) {
       "%.2e m g H, volume %+.3f%%\n",
       w.stats().time, speed, speed / scale, energy, energy / (mass * 9.81 * depth),
       100 * (w.stats().liquidVolume / v0 - 1));
-  EXPECT_LE(speed, 3e-2 * scale);
-  EXPECT_LE(energy, 2e-6 * mass * 9.81 * depth);
+  EXPECT_LE(speed, 1e-3 * scale);
+  EXPECT_LE(energy, 1e-10 * mass * 9.81 * depth);
   EXPECT_NEAR(w.stats().liquidVolume / v0, 1.0, 0.005);
 }
 
