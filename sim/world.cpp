@@ -206,6 +206,7 @@ void World::setVortons(Vortons v, std::vector<glm::vec3> velocity) {
   if (liquidMode_) {
     velocity.resize(v.size(), glm::vec3(0.0f));
     state_.velocity = std::move(velocity);
+    state_.gradient.clear();  // APIC's velocity gradients start at zero
   }
   state_.vortons = std::move(v);
   state_.stats = StepStats{};

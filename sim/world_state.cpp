@@ -70,6 +70,9 @@ void World::writeState(ArchiveWriter& out) const {
   const std::size_t liquidCount = liquidMode_ ? state_.velocity.size() : 0;
   out.u64(liquidCount);
   out.array(std::span<const glm::vec3>(state_.velocity.data(), liquidCount));
+  // With liquid.transfer = apic, each particle's velocity gradient too (else none).
+  const std::size_t affineCount = liquidMode_ && state_.gradient.size() == liquidCount ? liquidCount : 0;
+  out.array(std::span<const glm::mat3>(state_.gradient.data(), affineCount));
   // The bodies' motion (their shapes and fits come from the scene).
   out.beginSection("bodies");
   const std::vector<Body>& bodies = bodies_.bodies();
@@ -134,6 +137,13 @@ void World::readState(ArchiveReader& in) {
                                   std::to_string(liquidMode_ ? v.size() : 0)));
   }
   std::vector<glm::vec3> liquidVelocity = in.array<glm::vec3>(liquidCount);
+  std::vector<glm::mat3> liquidAffine = in.array<glm::mat3>();
+  if (!liquidAffine.empty() && liquidAffine.size() != liquidCount) {
+    throw InputError(describe(in.file(), "liquid",
+                              "holds " + std::to_string(liquidAffine.size()) +
+                                  " liquid velocity gradients; expected 0 or " +
+                                  std::to_string(liquidCount)));
+  }
   in.expectSection("bodies");
   std::vector<Body> bodies = bodies_.bodies();
   const std::uint64_t count = in.u64();
@@ -178,7 +188,10 @@ void World::readState(ArchiveReader& in) {
   // stage's running state is read back.
   state_.vortons = std::move(v);
   state_.tracers = std::move(t);
-  if (liquidMode_) state_.velocity = std::move(liquidVelocity);
+  if (liquidMode_) {
+    state_.velocity = std::move(liquidVelocity);
+    state_.gradient = std::move(liquidAffine);
+  }
   state_.stats = s;
   profiler_.clear();
   rebuildDerived();

@@ -190,6 +190,28 @@ float FlipSolver::sample(int a, const std::vector<float>& field, const glm::vec3
   return c0 + f[2] * (c1 - c0);
 }
 
+glm::vec3 FlipSolver::sampleGradient(int a, const std::vector<float>& field, const glm::vec3& x) const {
+  const float h = domain_.h;
+  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
+  glm::vec3 q;
+  for (int b = 0; b < 3; ++b) q[b] = (x[b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
+  int i0[3];
+  float f[3];
+  locate(q, n, i0, f);
+  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+  glm::vec3 g(0.0f);
+  for (int dz = 0; dz < 2; ++dz)
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const float v =
+            field[std::size_t(i0[0] + dx) + sx * (std::size_t(i0[1] + dy) + sy * std::size_t(i0[2] + dz))];
+        const float wx = dx ? f[0] : 1.0f - f[0], wy = dy ? f[1] : 1.0f - f[1], wz = dz ? f[2] : 1.0f - f[2];
+        const float sgx = dx ? 1.0f : -1.0f, sgy = dy ? 1.0f : -1.0f, sgz = dz ? 1.0f : -1.0f;
+        g += v * glm::vec3(sgx * wy * wz, wx * sgy * wz, wx * wy * sgz);
+      }
+  return g / h;
+}
+
 glm::vec3 FlipSolver::velocity(const std::vector<float>* field, const glm::vec3& x) const {
   return {sample(0, field[0], x), sample(1, field[1], x), sample(2, field[2], x)};
 }
@@ -274,7 +296,9 @@ glm::vec3 FlipSolver::sampleCells(const std::vector<glm::vec3>& field, const glm
   return v;
 }
 
-void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u) {
+void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u,
+                                 std::span<const glm::mat3> affine) {
+  const bool apic = affine.size() == x.size() && !x.empty();
   const float h = domain_.h;
   sortBySlab(x);
   for (int a = 0; a < 3; ++a) {
@@ -293,6 +317,10 @@ void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const g
         int i0[3];
         float f[3];
         locate(q, n, i0, f);
+        // APIC: the velocity component's gradient (du_a/dx_b = C[b][a]) times the face's offset from the
+        // particle, h (corner - f) along each axis.
+        const glm::vec3 c =
+            apic ? h * glm::vec3(affine[p][0][a], affine[p][1][a], affine[p][2][a]) : glm::vec3(0.0f);
         for (int dz = 0; dz < 2; ++dz)
           for (int dy = 0; dy < 2; ++dy)
             for (int dx = 0; dx < 2; ++dx) {
@@ -300,7 +328,9 @@ void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const g
                   (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) * (dz ? f[2] : 1.0f - f[2]);
               const std::size_t id =
                   std::size_t(i0[0] + dx) + sx * (std::size_t(i0[1] + dy) + sy * std::size_t(i0[2] + dz));
-              sum[id] += w * u[p][a];
+              const float value =
+                  u[p][a] + c.x * (float(dx) - f[0]) + c.y * (float(dy) - f[1]) + c.z * (float(dz) - f[2]);
+              sum[id] += w * value;
               weight[id] += w;
             }
       }
@@ -888,13 +918,15 @@ void FlipSolver::relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, st
       0, x.size(), [&](std::size_t p) { x[p] = keepOut(x[p] + velocity(old_, x[p]), u[p]); }, 256);
 }
 
-FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
-                           std::span<glm::vec3> omega, const UniformGrid<float>& surface, double targetVolume,
-                           double volume, float dt, const FlipSettings& s, Profiler& profiler) {
+FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<glm::mat3> affine,
+                           std::span<const float> vol, std::span<glm::vec3> omega,
+                           const UniformGrid<float>& surface, double targetVolume, double volume, float dt,
+                           const FlipSettings& s, Profiler& profiler) {
   FlipStats stats;
+  const bool apic = s.affine && affine.size() == x.size();
   {
     auto scope = profiler.scope("transfer");
-    particlesToGrid(x, u);
+    particlesToGrid(x, u, apic ? std::span<const glm::mat3>(affine) : std::span<const glm::mat3>());
   }
   {
     auto pressureScope = profiler.scope("pressure");
@@ -927,19 +959,29 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
   }
   {
     auto transferScope = profiler.scope("transfer");
-    // Grid -> particles: FLIP's change of the grid velocity, blended with PIC's interpolated velocity.
+    // Grid -> particles: FLIP's change of the grid velocity, blended with PIC's interpolated velocity; or
+    // APIC's interpolated velocity and its gradient.
     const float alpha = s.flipRatio;
     computeCurl();
     parallel::forEach(
         0, x.size(),
         [&](std::size_t p) {
-          const glm::vec3 unew = velocity(vel_, x[p]), uold = velocity(old_, x[p]);
+          const glm::vec3 unew = velocity(vel_, x[p]);
+          omega[p] = sampleCells(curl_, x[p]);
+          if (apic) {
+            u[p] = unew;
+            for (int a = 0; a < 3; ++a) {
+              const glm::vec3 g = sampleGradient(a, vel_[a], x[p]);
+              for (int b = 0; b < 3; ++b) affine[p][b][a] = g[b];
+            }
+            return;
+          }
+          const glm::vec3 uold = velocity(old_, x[p]);
           // Next to a body FLIP's change feeds the transfer's error at the cut cells back into the particles
           // step after step; the blend goes over to PIC within 1.5 h of a body's surface.
           float a = alpha;
           if (hasBodies_) a *= std::clamp(bodyDistance(x[p]) / (1.5f * domain_.h), 0.0f, 1.0f);
           u[p] = a * (u[p] + unew - uold) + (1.0f - a) * unew;
-          omega[p] = sampleCells(curl_, x[p]);
         },
         256);
   }

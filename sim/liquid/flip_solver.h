@@ -21,6 +21,7 @@
 #include <span>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include "engine/profiler.h"
@@ -52,9 +53,14 @@ struct FlipSettings {
   // Drives the liquid's volume back to its target: a divergence of rate * (V - V0) / V0 in the liquid's
   // cells, 1/s; 0 = off.
   float volumeRate = 0.0f;
-  int curvatureSmoothing = 2;
+  int curvatureSmoothing = 2;  // binomial filter passes over the SDF before its curvature is taken
   // Fraction of the particles' bunching undone each step by moving them apart (0 = off, 1 = all of it).
-  float densityRelaxation = 1.0f;  // binomial filter passes over the SDF before its curvature is taken
+  float densityRelaxation = 1.0f;
+  // The affine particle-in-cell transfer (APIC; Jiang et al. 2015) in place of the FLIP/PIC blend: each
+  // particle carries its velocity's gradient C, gives the grid u_p + C (x_f - x_p), and takes back the
+  // interpolated velocity and its gradient. Rotation and shear survive the round trip (PIC damps them) and
+  // no grid-scale noise accumulates (FLIP's does); flipRatio is not used.
+  bool affine = false;
 };
 
 class FlipSolver {
@@ -67,11 +73,12 @@ class FlipSolver {
   // Advances the particles (positions x, velocities u, volumes vol; vorticity `omega` is written: the curl
   // of the projected field at each particle) by dt. `surface` is the liquid's signed distance (negative
   // inside) on any grid that covers the box; `targetVolume` (m^3) is what the volume correction aims at
-  // (0: none) and `volume` the liquid's present volume. Profiler rows: transfer (particles to grid and back),
-  // pressure (classification, curvature, the projection, extrapolation), advect.
-  FlipStats step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
-                 std::span<glm::vec3> omega, const UniformGrid<float>& surface, double targetVolume,
-                 double volume, float dt, const FlipSettings& s, Profiler& profiler);
+  // (0: none) and `volume` the liquid's present volume. With s.affine, `affine` holds each particle's C
+  // (column b = du/dx_b; read and written), else it is not used. Profiler rows: transfer (particles to grid
+  // and back), pressure (classification, curvature, the projection, extrapolation), advect.
+  FlipStats step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<glm::mat3> affine,
+                 std::span<const float> vol, std::span<glm::vec3> omega, const UniformGrid<float>& surface,
+                 double targetVolume, double volume, float dt, const FlipSettings& s, Profiler& profiler);
 
   // The largest stable step at the particles' speeds: dt <= cfl * h / (max|u| + sqrt(h |g|)), and with
   // surface tension the capillary limit dt <= sqrt(rho h^3 / (2 pi sigma)) (Brackbill, Kothe & Zemach 1992,
@@ -88,7 +95,8 @@ class FlipSolver {
     return std::size_t(i) +
            std::size_t(domain_.nx) * (std::size_t(j) + std::size_t(domain_.ny) * std::size_t(k));
   }
-  void particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u);
+  void particlesToGrid(std::span<const glm::vec3> x, std::span<const glm::vec3> u,
+                       std::span<const glm::mat3> affine);
   void sortBySlab(std::span<const glm::vec3> x);
   void computeCurl();
   glm::vec3 sampleCells(const std::vector<glm::vec3>& field, const glm::vec3& x) const;
@@ -100,6 +108,8 @@ class FlipSolver {
   void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
   void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
   float sample(int component, const std::vector<float>& field, const glm::vec3& x) const;
+  // The gradient of that trilinear interpolant at x (1/s for a velocity).
+  glm::vec3 sampleGradient(int component, const std::vector<float>& field, const glm::vec3& x) const;
   glm::vec3 velocity(const std::vector<float>* field, const glm::vec3& x) const;
   void constrainToSolids();
   void advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const;

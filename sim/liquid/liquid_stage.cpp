@@ -10,6 +10,10 @@
 
 namespace eddy {
 namespace {
+const Choices<bool>& transfers() {
+  static const Choices<bool> table("liquid.transfer", {{"flip", false}, {"apic", true}});
+  return table;
+}
 const Choices<bool>& models() {
   static const Choices<bool> table("liquid.model", {{"none", false}, {"flip", true}});
   return table;
@@ -30,9 +34,13 @@ const ParameterBindings<LiquidSettings>& LiquidStage::bindings() {
           .real("liquid.surface_tension", &S::surfaceTension, 0.0, 10.0, "N/m",
                 "Surface tension sigma: a pressure jump sigma * kappa across the surface, the curvature "
                 "kappa taken from the signed distance field (water-air: 0.072).")
+          .choice("liquid.transfer", &S::affine, transfers(),
+                  "Particle <-> grid transfer: apic = affine particle-in-cell (each particle carries its "
+                  "velocity gradient: keeps rotation and shear without FLIP's grid-scale noise); flip = the "
+                  "FLIP/PIC blend of liquid.flip_ratio.")
           .real("liquid.flip_ratio", &S::flipRatio, 0.0, 1.0, "",
-                "Blend of the particles' velocity update: 1 = FLIP (keeps vortices and splashes, noisier), "
-                "0 = PIC (smooth, damps the flow).")
+                "With liquid.transfer = flip, the blend of the particles' velocity update: 1 = FLIP (keeps "
+                "vortices and splashes, noisier), 0 = PIC (smooth, damps the flow).")
           .real("liquid.spacing", &S::spacing, 1e-4, 10.0, "m",
                 "Cell size of the liquid's pressure grid; its particles sit at half this spacing.")
           .vec3("liquid.domain_min", &S::domainMin, -1e4, 1e4, "m",
@@ -103,6 +111,7 @@ void LiquidStage::configure(const ParameterSet& p) {
   flip_.volumeRate = settings_.volumeRate;
   flip_.curvatureSmoothing = settings_.curvatureSmoothing;
   flip_.densityRelaxation = settings_.densityRelaxation;
+  flip_.affine = settings_.affine;
 }
 
 void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid) {
@@ -115,11 +124,16 @@ void LiquidStage::run(SimState& state, StepContext& context) {
   const double dt = std::min(maxDt_, solver_.stableStep(state.velocity, cfl_, flip_));
   context.dt = dt;
   const double target = std::accumulate(v.volume.begin(), v.volume.end(), 0.0);
-  state.stats.liquid = solver_.step(v.position, state.velocity, v.volume, v.vorticity, state.sdf, target,
-                                    state.stats.liquidVolume, float(dt), flip_, context.profiler);
+  // APIC's per-particle C lives in state.gradient (the particles' velocity gradient); FLIP keeps none.
+  if (flip_.affine)
+    state.gradient.resize(v.size(), glm::mat3(0.0f));
+  else
+    state.gradient.clear();
+  state.stats.liquid =
+      solver_.step(v.position, state.velocity, state.gradient, v.volume, v.vorticity, state.sdf, target,
+                   state.stats.liquidVolume, float(dt), flip_, context.profiler);
   checkFinite(v.position, "liquid", state.stats.step + 1);
   checkFinite(state.velocity, "liquid", state.stats.step + 1);
-  state.gradient.clear();
   state.stats.step += 1;
   state.stats.time += dt;
   state.stats.dt = dt;

@@ -2,11 +2,12 @@
 // by liquid.model = flip. The vortons are the liquid's particles: each carries the liquid's density excess
 // (which the surface stage splats, identifies and turns into the SDF, as for any dense fluid), a volume, and
 // the vorticity of the liquid's flow at its position; their velocities are the liquid's own (FLIP keeps
-// them between steps), held in SimState::velocity. The stage sets the step: dt = min(time.dt, the CFL
-// bound, the capillary bound), and advances the clock.
+// them between steps), held in SimState::velocity, and with liquid.transfer = apic each particle's velocity
+// gradient in SimState::gradient (state too). The stage sets the step: dt = min(time.dt, the CFL bound, the
+// capillary bound), and advances the clock.
 // Parameters: liquid.*, and time.dt, time.cfl, fluid.gravity, fluid.ambient_density.
-// Reads: vortons, velocity, sdf (the last step's surface), stats.liquidVolume. Writes: vortons (position,
-// vorticity), velocity, stats (step, time, dt, liquid); context.dt.
+// Reads: vortons, velocity, gradient, sdf (the last step's surface), stats.liquidVolume. Writes: vortons
+// (position, vorticity), velocity, gradient, stats (step, time, dt, liquid); context.dt.
 // Profiler rows: transfer, pressure, advect (sim/liquid/flip_solver.h).
 #pragma once
 
@@ -31,6 +32,7 @@ struct LiquidSettings {
   float volumeRate = 0.0f;
   int curvatureSmoothing = 2;
   float densityRelaxation = 1.0f;
+  bool affine = false;  // liquid.transfer = apic
 };
 
 class LiquidStage final : public Stage {

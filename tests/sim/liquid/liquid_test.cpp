@@ -76,16 +76,60 @@ TEST(Liquid, StillWaterAroundASubmergedSphere) {
   EXPECT_NEAR(w.stats().liquidVolume / v0, 1.0, 0.005);
 }
 
+// A ball of liquid spun as a rigid body in zero gravity without surface tension: the affine transfer (APIC)
+// carries each particle's velocity gradient, so the round trip to the grid keeps the rotation (Jiang et al.
+// 2015: angular momentum is conserved by the transfers); PIC's averaging takes it away.
+TEST(Liquid, SpinningDropKeepsItsAngularMomentumWithTheAffineTransfer) {
+  const std::string text = R"({"version": 1, "name": "spin", "parameters": {"liquid.model": "flip",
+    "liquid.spacing": 0.00125, "liquid.domain_min": [-0.02, -0.02, -0.02], "liquid.domain_max": [0.02, 0.02, 0.02],
+    "fluid.gravity": [0, 0, 0], "fluid.ambient_density": 1.2, "time.dt": 0.002},
+    "emitters": [{"type": "liquid_ball", "center": [0, 0, 0], "radius": 0.01}]})";
+  auto spin = [&](const std::string& transfer) {
+    World w;
+    const std::string overrides[] = {transfer};
+    w.load(parse(text), 1, overrides);
+    Vortons v = w.vortons();
+    std::vector<glm::vec3> u(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) u[i] = glm::cross(glm::vec3(0.0f, 0.0f, 10.0f), v.position[i]);
+    w.setVortons(v, u);
+    auto momentum = [&] {
+      double l = 0.0;
+      for (std::size_t i = 0; i < w.vortons().size(); ++i)
+        l += double(w.vortons().volume[i]) * double(glm::cross(w.vortons().position[i], w.velocity()[i]).z);
+      return l;
+    };
+    const double l0 = momentum();
+    while (w.stats().time < 0.1 - 1e-9) w.step();
+    return momentum() / l0;
+  };
+  const double apic = spin("liquid.transfer=apic"), pic = spin("liquid.flip_ratio=0");
+  std::printf("spinning drop after 0.1 s: angular momentum %.4f of its start with APIC, %.4f with PIC\n",
+              apic, pic);
+  EXPECT_GT(apic, 0.97);
+  EXPECT_LT(pic, 0.7);
+}
+
+void resumeBitwise(const std::string& transfer);
+
+// With either transfer (APIC's velocity gradients are state, written in the checkpoint's liquid section).
 TEST(Liquid, CheckpointResumesBitwise) {
+  for (const char* transfer : {"liquid.transfer=flip", "liquid.transfer=apic"}) {
+    SCOPED_TRACE(transfer);
+    resumeBitwise(transfer);
+  }
+}
+
+void resumeBitwise(const std::string& transfer) {
   const SceneFile scene =
       parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "time.dt": 0.005)"));
+  const std::string overrides[] = {transfer};
   World a;
-  a.load(scene);
+  a.load(scene, 1, overrides);
   for (int n = 0; n < 10; ++n) a.step();
   ArchiveWriter out;
   a.writeState(out);
   World b;
-  b.load(scene);
+  b.load(scene, 1, overrides);
   ArchiveReader in(out.bytes(), "state.ckpt");
   b.readState(in);
   for (int n = 0; n < 10; ++n) {
