@@ -165,6 +165,33 @@ float FlipSolver::solidDistance(const glm::vec3& x) const {
   return std::min(hasBodies_ ? bodyDistance(x) : 1e30f, box);
 }
 
+glm::vec2 FlipSolver::samplePair(int a, const std::vector<float>& f0, const std::vector<float>& f1,
+                                 const glm::vec3& x) const {
+  const float h = domain_.h;
+  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
+  int i0[3];
+  float f[3];
+  for (int b = 0; b < 3; ++b) {
+    const float q = (x[b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
+    const float c = std::clamp(q, 0.0f, float(n[b] - 1));
+    i0[b] = std::min(int(std::floor(c)), std::max(n[b] - 2, 0));
+    f[b] = n[b] > 1 ? c - float(i0[b]) : 0.0f;
+  }
+  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+  const std::size_t ox = n[0] > 1, oy = (n[1] > 1) * sx, oz = (n[2] > 1) * sx * sy;
+  const std::size_t base = std::size_t(i0[0]) + sx * (std::size_t(i0[1]) + sy * std::size_t(i0[2]));
+  auto lerp3 = [&](const std::vector<float>& v) {
+    const float* p = v.data() + base;
+    const float c00 = p[0] + f[0] * (p[ox] - p[0]);
+    const float c10 = p[oy] + f[0] * (p[oy + ox] - p[oy]);
+    const float c01 = p[oz] + f[0] * (p[oz + ox] - p[oz]);
+    const float c11 = p[oz + oy] + f[0] * (p[oz + oy + ox] - p[oz + oy]);
+    const float c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+    return c0 + f[2] * (c1 - c0);
+  };
+  return {lerp3(f0), lerp3(f1)};
+}
+
 float FlipSolver::sample(int a, const std::vector<float>& field, const glm::vec3& x) const {
   const float h = domain_.h;
   const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
@@ -500,6 +527,55 @@ void FlipSolver::curvature(const FlipSettings& s) {
   });
 }
 
+namespace {
+constexpr int kBlock = 8;  // cells per side of a wavefront block
+}  // namespace
+
+void FlipSolver::buildWavefronts() {
+  const LiquidDomain& d = domain_;
+  const int bx = (d.nx + kBlock - 1) / kBlock, by = (d.ny + kBlock - 1) / kBlock,
+            bz = (d.nz + kBlock - 1) / kBlock;
+  const std::size_t blocks = std::size_t(bx) * std::size_t(by) * std::size_t(bz);
+  const std::size_t m = cells_.size();
+  auto blockOf = [&](std::size_t c) {
+    const int i = int(c % std::size_t(d.nx)), j = int((c / std::size_t(d.nx)) % std::size_t(d.ny)),
+              k = int(c / (std::size_t(d.nx) * std::size_t(d.ny)));
+    return std::size_t(i / kBlock) +
+           std::size_t(bx) * (std::size_t(j / kBlock) + std::size_t(by) * std::size_t(k / kBlock));
+  };
+  blockStart_.assign(blocks + 1, 0);
+  for (std::size_t r = 0; r < m; ++r) ++blockStart_[blockOf(cells_[r]) + 1];
+  for (std::size_t b = 0; b < blocks; ++b) blockStart_[b + 1] += blockStart_[b];
+  blockRows_.resize(m);
+  std::vector<std::uint32_t> next(blockStart_.begin(), blockStart_.end() - 1);
+  for (std::size_t r = 0; r < m; ++r) blockRows_[next[blockOf(cells_[r])]++] = std::uint32_t(r);
+  wavefronts_.assign(std::size_t(bx + by + bz), {});
+  for (int k = 0; k < bz; ++k)
+    for (int j = 0; j < by; ++j)
+      for (int i = 0; i < bx; ++i) {
+        const std::size_t b =
+            std::size_t(i) + std::size_t(bx) * (std::size_t(j) + std::size_t(by) * std::size_t(k));
+        if (blockStart_[b + 1] > blockStart_[b])
+          wavefronts_[std::size_t(i + j + k)].push_back(std::uint32_t(b));
+      }
+}
+
+template <typename F>
+void FlipSolver::sweep(bool backward, F&& row) const {
+  const std::size_t levels = wavefronts_.size();
+  for (std::size_t l = 0; l < levels; ++l) {
+    const std::vector<std::uint32_t>& front = wavefronts_[backward ? levels - 1 - l : l];
+    parallel::forEach(0, front.size(), [&](std::size_t f) {
+      const std::uint32_t lo = blockStart_[front[f]], hi = blockStart_[front[f] + 1];
+      if (backward) {
+        for (std::uint32_t o = hi; o-- > lo;) row(std::size_t(blockRows_[o]));
+      } else {
+        for (std::uint32_t o = lo; o < hi; ++o) row(std::size_t(blockRows_[o]));
+      }
+    });
+  }
+}
+
 void FlipSolver::project(float dt, const FlipSettings& s, double divergence, FlipStats& stats) {
   const LiquidDomain& d = domain_;
   const int n[3] = {d.nx, d.ny, d.nz};
@@ -611,8 +687,9 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
     }
   });
   // MIC(0) (Bridson, "Fluid Simulation for Computer Graphics", with tau = 0.97 and the safety 0.25).
+  buildWavefronts();
   precon_.assign(m, 0.0);
-  for (std::size_t r = 0; r < m; ++r) {
+  sweep(false, [&](std::size_t r) {
     double e = diag_[r];
     for (int a = 0; a < 3; ++a) {
       const std::int32_t q = minus[a][r];
@@ -626,7 +703,7 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
     }
     if (e < 0.25 * diag_[r]) e = diag_[r];
     precon_[r] = e > 0.0 ? 1.0 / std::sqrt(e) : 0.0;
-  }
+  });
   rhs_.resize(m);
   solution_.assign(m, 0.0);
   stats.iterations = solve(rhs_, solution_, s, stats.residual);
@@ -695,22 +772,22 @@ int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, cons
   const std::array<std::vector<std::int32_t>, 3>& plus = plus_;
   auto applyPreconditioner = [&](const std::vector<double>& in, std::vector<double>& out) {
     std::vector<double>& t = q_;
-    for (std::size_t r = 0; r < m; ++r) {
+    sweep(false, [&](std::size_t r) {
       double v = in[r];
       for (int a = 0; a < 3; ++a) {
         const std::int32_t q = minus[a][r];
         if (q >= 0) v -= off_[a][std::size_t(q)] * precon_[std::size_t(q)] * t[std::size_t(q)];
       }
       t[r] = v * precon_[r];
-    }
-    for (std::size_t r = m; r-- > 0;) {
+    });
+    sweep(true, [&](std::size_t r) {
       double v = t[r];
       for (int a = 0; a < 3; ++a) {
         const std::int32_t q = plus[a][r];
         if (q >= 0) v -= off_[a][r] * precon_[r] * out[std::size_t(q)];
       }
       out[r] = v * precon_[r];
-    }
+    });
   };
   auto apply = [&](const std::vector<double>& in, std::vector<double>& out) {
     parallel::forEach(0, m, [&](std::size_t r) {
@@ -722,15 +799,27 @@ int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, cons
       out[r] = v;
     });
   };
+  // Reductions over fixed chunks, combined in order: the same sums at any thread count.
+  constexpr std::size_t kChunk = 8192;
   auto maxAbs = [](const std::vector<double>& v) {
-    double x = 0.0;
-    for (double e : v) x = std::max(x, std::abs(e));
-    return x;
+    return parallel::reduce(
+        std::size_t(0), v.size(), 0.0,
+        [&](std::size_t b, std::size_t e) {
+          double x = 0.0;
+          for (std::size_t i = b; i < e; ++i) x = std::max(x, std::abs(v[i]));
+          return x;
+        },
+        [](double a, double b) { return std::max(a, b); }, kChunk);
   };
   auto dot = [](const std::vector<double>& a, const std::vector<double>& b) {
-    double s = 0.0;
-    for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-    return s;
+    return parallel::reduce(
+        std::size_t(0), a.size(), 0.0,
+        [&](std::size_t lo, std::size_t hi) {
+          double s = 0.0;
+          for (std::size_t i = lo; i < hi; ++i) s += a[i] * b[i];
+          return s;
+        },
+        [](double x, double y) { return x + y; }, kChunk);
   };
   r_ = b;
   const double scale = maxAbs(b);
@@ -750,10 +839,15 @@ int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, cons
       const double denom = dot(s_, as);
       if (!(denom > 0.0)) break;
       const double alpha = rho / denom;
-      for (std::size_t r = 0; r < m; ++r) {
-        x[r] += alpha * s_[r];
-        r_[r] -= alpha * as[r];
-      }
+      parallel::forRange(
+          0, m,
+          [&](std::size_t lo, std::size_t hi) {
+            for (std::size_t r = lo; r < hi; ++r) {
+              x[r] += alpha * s_[r];
+              r_[r] -= alpha * as[r];
+            }
+          },
+          kChunk);
       iterations = it;
       residual = maxAbs(r_) / scale;
       if (residual <= s.tolerance) break;
@@ -761,7 +855,12 @@ int FlipSolver::solve(const std::vector<double>& b, std::vector<double>& x, cons
       const double rhoNew = dot(z_, r_);
       const double beta = rhoNew / rho;
       rho = rhoNew;
-      for (std::size_t r = 0; r < m; ++r) s_[r] = z_[r] + beta * s_[r];
+      parallel::forRange(
+          0, m,
+          [&](std::size_t lo, std::size_t hi) {
+            for (std::size_t r = lo; r < hi; ++r) s_[r] = z_[r] + beta * s_[r];
+          },
+          kChunk);
     }
   }
   return iterations;
@@ -966,9 +1065,9 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
     parallel::forEach(
         0, x.size(),
         [&](std::size_t p) {
-          const glm::vec3 unew = velocity(vel_, x[p]);
           omega[p] = sampleCells(curl_, x[p]);
           if (apic) {
+            const glm::vec3 unew = velocity(vel_, x[p]);
             u[p] = unew;
             for (int a = 0; a < 3; ++a) {
               const glm::vec3 g = sampleGradient(a, vel_[a], x[p]);
@@ -976,7 +1075,12 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
             }
             return;
           }
-          const glm::vec3 uold = velocity(old_, x[p]);
+          glm::vec3 unew, uold;
+          for (int c = 0; c < 3; ++c) {
+            const glm::vec2 both = samplePair(c, vel_[c], old_[c], x[p]);
+            unew[c] = both.x;
+            uold[c] = both.y;
+          }
           // Next to a body FLIP's change feeds the transfer's error at the cut cells back into the particles
           // step after step; the blend goes over to PIC within 1.5 h of a body's surface.
           float a = alpha;

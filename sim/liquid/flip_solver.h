@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "engine/profiler.h"
@@ -108,6 +109,9 @@ class FlipSolver {
   void project(float dt, const FlipSettings& s, double divergence, FlipStats& stats);
   void extrapolate(int component, std::vector<float>& field, std::vector<char>& valid, int layers);
   float sample(int component, const std::vector<float>& field, const glm::vec3& x) const;
+  // The same interpolation of two fields of one component at once (one stencil).
+  glm::vec2 samplePair(int component, const std::vector<float>& f0, const std::vector<float>& f1,
+                       const glm::vec3& x) const;
   // The gradient of that trilinear interpolant at x (1/s for a velocity).
   glm::vec3 sampleGradient(int component, const std::vector<float>& field, const glm::vec3& x) const;
   glm::vec3 velocity(const std::vector<float>* field, const glm::vec3& x) const;
@@ -118,6 +122,13 @@ class FlipSolver {
   void relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
                     const FlipSettings& s, FlipStats& stats);
   int solve(const std::vector<double>& b, std::vector<double>& x, const FlipSettings& s, double& residual);
+  // The unknowns in blocks of kBlock^3 cells, each block's rows ascending, and the blocks by wavefront
+  // (bi + bj + bk). A triangular sweep of the rows in order (each row reads its minus neighbours' values,
+  // or its plus neighbours' backwards) is then the same sweep wavefront by wavefront, the blocks of one
+  // wavefront in parallel: the same arithmetic, so the same bits, at any thread count.
+  void buildWavefronts();
+  template <typename F>
+  void sweep(bool backward, F&& row) const;
 
   LiquidDomain domain_;
   std::vector<float> corner_;   // solid distance at the (nx+1)(ny+1)(nz+1) corners
@@ -137,11 +148,13 @@ class FlipSolver {
   std::vector<float> pressure_;            // p dt / (rho h), m/s
   std::vector<std::int32_t> row_;          // liquid cell -> unknown, or -1
   std::array<std::vector<std::int32_t>, 3> minus_, plus_;  // an unknown's neighbours' unknowns, or -1
-  std::vector<float> fill_;                       // particle volume deposited at each cell centre (m^3)
-  std::vector<glm::vec3> curl_;                   // the projected field's curl at the cell centres (1/s)
-  std::vector<int> slabOf_;                       // each particle's z-slab of cells
-  std::vector<std::uint32_t> slabStart_, order_;  // the particles sorted by slab
-  std::vector<std::size_t> cells_;                // unknown -> cell
+  std::vector<float> fill_;                            // particle volume deposited at each cell centre (m^3)
+  std::vector<glm::vec3> curl_;                        // the projected field's curl at the cell centres (1/s)
+  std::vector<int> slabOf_;                            // each particle's z-slab of cells
+  std::vector<std::uint32_t> slabStart_, order_;       // the particles sorted by slab
+  std::vector<std::size_t> cells_;                     // unknown -> cell
+  std::vector<std::uint32_t> blockRows_, blockStart_;  // rows by block: block b's are [start[b], start[b+1])
+  std::vector<std::vector<std::uint32_t>> wavefronts_;  // the blocks holding rows, by wavefront
   std::vector<double> diag_, rhs_, precon_, r_, z_, s_, q_, as_, solution_;
   std::vector<float> off_[3];  // -A between an unknown and its + neighbour along each axis
 };
