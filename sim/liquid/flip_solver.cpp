@@ -376,38 +376,60 @@ void FlipSolver::particlesToGrid(std::span<const glm::vec3> x, std::span<const g
 void FlipSolver::extrapolate(int a, std::vector<float>& field, std::vector<char>& valid, int layers) {
   const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
   const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
-  std::vector<char> next;
-  for (int layer = 0; layer < layers; ++layer) {
-    next = valid;
-    parallel::forEach(0, std::size_t(n[2]), [&](std::size_t kk) {
-      const int k = int(kk);
-      for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) {
-          const std::size_t id = std::size_t(i) + sx * (std::size_t(j) + sy * std::size_t(k));
-          if (valid[id]) continue;
+  auto neighbours = [&](std::size_t id, auto&& f) {
+    const int i = int(id % sx), j = int((id / sx) % sy), k = int(id / (sx * sy));
+    if (i > 0) f(id - 1);
+    if (i + 1 < n[0]) f(id + 1);
+    if (j > 0) f(id - sx);
+    if (j + 1 < n[1]) f(id + sx);
+    if (k > 0) f(id - sx * sy);
+    if (k + 1 < n[2]) f(id + sx * sy);
+  };
+  // Layer by layer, each unknown face next to a known one takes the mean of its known neighbours. Only the
+  // front is visited: the first from a scan, each next from the faces the last one reached, in ascending
+  // order (so the values do not depend on the thread count).
+  std::vector<std::size_t>& front = extrapolationFront_;
+  front.clear();
+  for (std::size_t id = 0; id < valid.size(); ++id) {
+    if (valid[id]) continue;
+    bool near = false;
+    neighbours(id, [&](std::size_t nb) { near = near || valid[nb]; });
+    if (near) front.push_back(id);
+  }
+  std::vector<float>& value = extrapolationValue_;
+  std::vector<std::size_t>& next = extrapolationNext_;
+  for (int layer = 0; layer < layers && !front.empty(); ++layer) {
+    value.resize(front.size());
+    parallel::forEach(
+        0, front.size(),
+        [&](std::size_t f) {
           float sum = 0.0f;
           int count = 0;
-          auto take = [&](int ii, int jj, int kk2) {
-            if (ii < 0 || jj < 0 || kk2 < 0 || ii >= n[0] || jj >= n[1] || kk2 >= n[2]) return;
-            const std::size_t nb = std::size_t(ii) + sx * (std::size_t(jj) + sy * std::size_t(kk2));
+          neighbours(front[f], [&](std::size_t nb) {
             if (valid[nb]) {
               sum += field[nb];
               ++count;
             }
-          };
-          take(i - 1, j, k);
-          take(i + 1, j, k);
-          take(i, j - 1, k);
-          take(i, j + 1, k);
-          take(i, j, k - 1);
-          take(i, j, k + 1);
-          if (count > 0) {
-            field[id] = sum / float(count);
-            next[id] = 1;
-          }
+          });
+          value[f] = count > 0 ? sum / float(count) : 0.0f;
+        },
+        1024);
+    for (std::size_t f = 0; f < front.size(); ++f) {
+      field[front[f]] = value[f];
+      valid[front[f]] = 1;
+    }
+    if (layer + 1 == layers) break;
+    next.clear();
+    for (std::size_t id : front)
+      neighbours(id, [&](std::size_t nb) {
+        if (!valid[nb]) {
+          valid[nb] = 2;  // queued (not known): 2 is not 1, and not 0, so it is queued once
+          next.push_back(nb);
         }
-    });
-    valid.swap(next);
+      });
+    std::sort(next.begin(), next.end());
+    for (std::size_t id : next) valid[id] = 0;
+    front.swap(next);
   }
 }
 

@@ -135,18 +135,20 @@ class FlipSolver {
   std::vector<float> open_[3];  // per face of each axis: the fraction open to the liquid
   std::vector<float> vel_[3];   // face velocities after the projection
   std::vector<float> flux_[3];  // open_, less the faces between liquid and a body's empty cell (this step)
-  std::vector<float> solidCentre_;         // the bodies' signed distance at the cell centres
-  std::vector<float> cellOpen_;            // each cell's open part (fraction of its volume)
-  bool hasBodies_ = false;                 // the bodies' signed distance at the cell centres
-  std::vector<float> snapshot_[3];         // vel_ before constrainToSolids
-  std::vector<float> old_[3];              // as transferred from the particles (FLIP's reference)
-  std::vector<float> weight_[3];           // transfer weights
-  std::vector<char> valid_[3];             // faces whose value is known (before extrapolation)
-  std::vector<float> phi_;                 // the liquid's signed distance at cell centres
-  std::vector<float> kappa_;               // curvature at cell centres (1/m)
-  std::vector<float> smooth_, smoothTmp_;  // the smoothed SDF the curvature is taken from
-  std::vector<float> pressure_;            // p dt / (rho h), m/s
-  std::vector<std::int32_t> row_;          // liquid cell -> unknown, or -1
+  std::vector<float> solidCentre_;  // the bodies' signed distance at the cell centres
+  std::vector<float> cellOpen_;     // each cell's open part (fraction of its volume)
+  bool hasBodies_ = false;          // the bodies' signed distance at the cell centres
+  std::vector<float> snapshot_[3];  // vel_ before constrainToSolids
+  std::vector<float> old_[3];       // as transferred from the particles (FLIP's reference)
+  std::vector<float> weight_[3];    // transfer weights
+  std::vector<char> valid_[3];      // faces whose value is known (before extrapolation)
+  std::vector<std::size_t> extrapolationFront_, extrapolationNext_;  // extrapolate's fronts of faces
+  std::vector<float> extrapolationValue_;
+  std::vector<float> phi_;                                 // the liquid's signed distance at cell centres
+  std::vector<float> kappa_;                               // curvature at cell centres (1/m)
+  std::vector<float> smooth_, smoothTmp_;                  // the smoothed SDF the curvature is taken from
+  std::vector<float> pressure_;                            // p dt / (rho h), m/s
+  std::vector<std::int32_t> row_;                          // liquid cell -> unknown, or -1
   std::array<std::vector<std::int32_t>, 3> minus_, plus_;  // an unknown's neighbours' unknowns, or -1
   std::vector<float> fill_;                            // particle volume deposited at each cell centre (m^3)
   std::vector<glm::vec3> curl_;                        // the projected field's curl at the cell centres (1/s)
