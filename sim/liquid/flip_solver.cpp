@@ -390,12 +390,23 @@ void FlipSolver::extrapolate(int a, std::vector<float>& field, std::vector<char>
   // order (so the values do not depend on the thread count).
   std::vector<std::size_t>& front = extrapolationFront_;
   front.clear();
-  for (std::size_t id = 0; id < valid.size(); ++id) {
-    if (valid[id]) continue;
-    bool near = false;
-    neighbours(id, [&](std::size_t nb) { near = near || valid[nb]; });
-    if (near) front.push_back(id);
-  }
+  std::vector<std::vector<std::size_t>>& planes = extrapolationPlanes_;
+  planes.resize(std::size_t(n[2]));
+  parallel::forEach(0, std::size_t(n[2]), [&](std::size_t kk) {
+    const int k = int(kk);
+    std::vector<std::size_t>& plane = planes[kk];
+    plane.clear();
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const std::size_t id = std::size_t(i) + sx * (std::size_t(j) + sy * kk);
+        if (valid[id]) continue;
+        if ((i > 0 && valid[id - 1]) || (i + 1 < n[0] && valid[id + 1]) || (j > 0 && valid[id - sx]) ||
+            (j + 1 < n[1] && valid[id + sx]) || (k > 0 && valid[id - sx * sy]) ||
+            (k + 1 < n[2] && valid[id + sx * sy]))
+          plane.push_back(id);
+      }
+  });
+  for (const std::vector<std::size_t>& plane : planes) front.insert(front.end(), plane.begin(), plane.end());
   std::vector<float>& value = extrapolationValue_;
   std::vector<std::size_t>& next = extrapolationNext_;
   for (int layer = 0; layer < layers && !front.empty(); ++layer) {

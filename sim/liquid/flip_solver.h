@@ -144,6 +144,7 @@ class FlipSolver {
   std::vector<char> valid_[3];      // faces whose value is known (before extrapolation)
   std::vector<std::size_t> extrapolationFront_, extrapolationNext_;  // extrapolate's fronts of faces
   std::vector<float> extrapolationValue_;
+  std::vector<std::vector<std::size_t>> extrapolationPlanes_;
   std::vector<float> phi_;                                 // the liquid's signed distance at cell centres
   std::vector<float> kappa_;                               // curvature at cell centres (1/m)
   std::vector<float> smooth_, smoothTmp_;                  // the smoothed SDF the curvature is taken from
