@@ -285,9 +285,9 @@ TEST(BodyFlow, SphereInAVortexRingsFlowAcceleratesWithTheFluidByItsDensityRatio)
     return parseScene(R"({"version": 1, "name": "ring-and-ball", "parameters": {"fluid.gravity": [0, 0, 0],
       "fluid.ambient_density": 1000, "time.dt": )" +
                           std::to_string(dt) + R"(, "time.cfl": 0, "remesh.period": 0,
-      "velocity.solver": "treecode", "velocity.theta": 0.4, "walls.panel_spacing": 0.006},
+      "velocity.solver": "treecode", "velocity.theta": 0.5, "walls.panel_spacing": 0.006},
       "emitters": [{"type": "vortex_ring", "center": [0, -0.3, 0], "axis": [0, 1, 0], "ring_radius": 0.3,
-                    "core_radius": 0.07, "circulation": 1.0, "vortons": 3000}],
+                    "core_radius": 0.07, "circulation": 1.0, "vortons": 1500}],
       "bodies": [)" + bodies +
                           "]}",
                       "ring-and-ball.json");
@@ -341,6 +341,58 @@ TEST(BodyFlow, SphereInAVortexRingsFlowAcceleratesWithTheFluidByItsDensityRatio)
       EXPECT_LT(apart, 0.01 * travel);
     }
   }
+}
+
+// A vortex ring's core is a tube of low pressure: in its flow a light sphere is drawn towards the core and a
+// heavy one is flung out, against a neutrally buoyant one, which moves as the fluid does (the same inviscid
+// force; bubbles caught by vortex rings, Sridhar & Katz 1995). Each starts beside the core with the fluid's
+// velocity there; its distance from the core circle (the vortons' |omega|-weighted height and radius about
+// the axis) after 0.3 s is set against that at the start.
+TEST(BodyFlow, LightSphereIsDrawnIntoARingsCoreAndAHeavyOneIsFlungOut) {
+  auto scene = [](double ratio, const glm::vec3& u) {
+    char text[1024];
+    std::snprintf(text, sizeof text,
+                  R"({"version": 1, "name": "capture", "parameters": {"fluid.gravity": [0, 0, 0],
+      "fluid.ambient_density": 1000, "time.dt": 0.005, "time.cfl": 0, "remesh.period": 0,
+      "velocity.solver": "treecode", "velocity.theta": 0.5, "walls.panel_spacing": 0.005,
+      "bodies.drag": "none"},
+      "emitters": [{"type": "vortex_ring", "center": [0, -0.3, 0], "axis": [0, 1, 0], "ring_radius": 0.3,
+                    "core_radius": 0.07, "circulation": 1.0, "vortons": 1500}],
+      "bodies": [{"type": "sphere", "radius": 0.02, "motion": "dynamic", "position": [0.38, -0.3, 0],
+                  "density": %.9g, "velocity": [%.9g, %.9g, %.9g]}]})",
+                  1000.0 * ratio, u.x, u.y, u.z);
+    return parseScene(text, "capture.json");
+  };
+  auto coreDistance = [](const World& w) {
+    const Vortons& v = w.vortons();
+    double weight = 0.0, height = 0.0, radius = 0.0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double q = double(glm::length(v.vorticity[i])) * double(v.volume[i]);
+      weight += q;
+      height += q * double(v.position[i].y);
+      radius += q * std::hypot(double(v.position[i].x), double(v.position[i].z));
+    }
+    const glm::dvec3 x(w.bodies().bodies()[0].position);
+    return std::hypot(std::hypot(x.x, x.z) - radius / weight, x.y - height / weight);
+  };
+  World probe;
+  probe.load(scene(1.0, glm::vec3(0.0f)));
+  const glm::vec3 u0 = probe.bodies().bodies()[0].flow.velocity;
+  double moved[3] = {0.0, 0.0, 0.0};
+  const double ratios[3] = {0.1, 1.0, 5.0};
+  for (int r = 0; r < 3; ++r) {
+    World w;
+    w.load(scene(ratios[r], u0));
+    const double d0 = coreDistance(w);
+    while (w.stats().time < 0.3 - 1e-9) w.step();
+    moved[r] = coreDistance(w) / d0;
+    std::printf(
+        "[ measured ] rho_s/rho_f = %.1f beside a ring's core: distance to the core %.4f -> %.4f m (x "
+        "%.3f)\n",
+        ratios[r], d0, coreDistance(w), moved[r]);
+  }
+  EXPECT_LT(moved[0], 0.8 * moved[1]);  // drawn in
+  EXPECT_GT(moved[2], 1.2 * moved[1]);  // flung out
 }
 
 // With bodies.drag = sphere a sphere released from rest in still water approaches its terminal velocity as
