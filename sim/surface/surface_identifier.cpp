@@ -7,8 +7,6 @@
 #include <string>
 #include <vector>
 
-#include <tbb/enumerable_thread_specific.h>
-
 #include "engine/error.h"
 #include "engine/parallel.h"
 
@@ -42,12 +40,6 @@ struct PhiOf {
   float sign, threshold;
   float operator()(std::size_t p) const { return sign * (rho[p] - threshold); }
 };
-
-// Per-thread row of inside flags (grows only).
-tbb::enumerable_thread_specific<std::vector<std::uint8_t>>& rowScratch() {
-  static tbb::enumerable_thread_specific<std::vector<std::uint8_t>> scratch;
-  return scratch;
-}
 
 // Distance (lattice units) from pinned point p to the local surface and its closest point there.
 inline float pinnedDistance(const PhiOf& phi, const Lattice& L, const int c[3], std::size_t p,
@@ -206,7 +198,9 @@ Identification identifySurface(const UniformGrid<float>& density, float threshol
   // flags, and the distance and sample of each pinned point (slice-local sample order, flat within the
   // slice), plus the first non-finite value of the slice.
   parallel::forEach(0, std::size_t(nz), [&](std::size_t k) {
-    std::vector<std::uint8_t>& in = rowScratch().local();
+    // Per slice, not per thread: a thread-specific buffer held by a static lives in TBB's own
+    // allocations, which LeakSanitizer does not scan, so it reported the buffers as leaks.
+    std::vector<std::uint8_t>& in = ws.sliceRow[k];
     if (in.size() < std::size_t(nx) + 2) in.resize(std::size_t(nx) + 2);
     std::uint8_t* c = in.data() + 1;  // c[-1] and c[nx] are padding
     std::vector<SurfacePoint>& samples = ws.sliceSamples[k];

@@ -67,6 +67,7 @@ struct Workspace {
   std::vector<std::vector<SurfacePoint>> sliceSamples;
   std::vector<std::vector<std::uint32_t>> slicePoints;
   std::vector<std::size_t> sliceBad;
+  std::vector<std::vector<std::uint8_t>> sliceRow;  // the slice's row of inside flags (with padding)
 
   // Sizes phi (sweeps) or inside (feature transform) for the current shape; the other is left as it is.
   void prepareFor(bool sweeps) {
@@ -87,6 +88,7 @@ struct Workspace {
     sliceSamples.resize(std::size_t(s.nz));
     slicePoints.resize(std::size_t(s.nz));
     sliceBad.resize(std::size_t(s.nz));
+    sliceRow.resize(std::size_t(s.nz));
   }
 };
 
