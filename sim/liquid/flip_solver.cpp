@@ -165,22 +165,13 @@ float FlipSolver::solidDistance(const glm::vec3& x) const {
   return std::min(hasBodies_ ? bodyDistance(x) : 1e30f, box);
 }
 
-glm::vec2 FlipSolver::samplePair(int a, const std::vector<float>& f0, const std::vector<float>& f1,
-                                 const glm::vec3& x) const {
-  const float h = domain_.h;
-  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
-  int i0[3];
+namespace {
+// The trilinear stencil of component a's faces at x, clamped into the face lattice: the lower corner's
+// index, the strides to its neighbours (0 along an axis of one face) and the fractions.
+struct FaceStencil {
+  std::size_t base, ox, oy, oz;
   float f[3];
-  for (int b = 0; b < 3; ++b) {
-    const float q = (x[b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
-    const float c = std::clamp(q, 0.0f, float(n[b] - 1));
-    i0[b] = std::min(int(std::floor(c)), std::max(n[b] - 2, 0));
-    f[b] = n[b] > 1 ? c - float(i0[b]) : 0.0f;
-  }
-  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
-  const std::size_t ox = n[0] > 1, oy = (n[1] > 1) * sx, oz = (n[2] > 1) * sx * sy;
-  const std::size_t base = std::size_t(i0[0]) + sx * (std::size_t(i0[1]) + sy * std::size_t(i0[2]));
-  auto lerp3 = [&](const std::vector<float>& v) {
+  float lerp(const std::vector<float>& v) const {
     const float* p = v.data() + base;
     const float c00 = p[0] + f[0] * (p[ox] - p[0]);
     const float c10 = p[oy] + f[0] * (p[oy + ox] - p[oy]);
@@ -188,33 +179,36 @@ glm::vec2 FlipSolver::samplePair(int a, const std::vector<float>& f0, const std:
     const float c11 = p[oz + oy] + f[0] * (p[oz + oy + ox] - p[oz + oy]);
     const float c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
     return c0 + f[2] * (c1 - c0);
-  };
-  return {lerp3(f0), lerp3(f1)};
+  }
+};
+
+FaceStencil faceStencil(const LiquidDomain& d, int a, const glm::vec3& x) {
+  const int n[3] = {d.nx + (a == 0), d.ny + (a == 1), d.nz + (a == 2)};
+  int i0[3];
+  FaceStencil s;
+  for (int b = 0; b < 3; ++b) {
+    const float q = (x[b] - d.min[b]) / d.h - (b == a ? 0.0f : 0.5f);
+    const float c = std::clamp(q, 0.0f, float(n[b] - 1));
+    i0[b] = std::min(int(std::floor(c)), std::max(n[b] - 2, 0));
+    s.f[b] = n[b] > 1 ? c - float(i0[b]) : 0.0f;
+  }
+  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
+  s.ox = n[0] > 1;
+  s.oy = (n[1] > 1) * sx;
+  s.oz = (n[2] > 1) * sx * sy;
+  s.base = std::size_t(i0[0]) + sx * (std::size_t(i0[1]) + sy * std::size_t(i0[2]));
+  return s;
+}
+}  // namespace
+
+glm::vec2 FlipSolver::samplePair(int a, const std::vector<float>& f0, const std::vector<float>& f1,
+                                 const glm::vec3& x) const {
+  const FaceStencil s = faceStencil(domain_, a, x);
+  return {s.lerp(f0), s.lerp(f1)};
 }
 
 float FlipSolver::sample(int a, const std::vector<float>& field, const glm::vec3& x) const {
-  const float h = domain_.h;
-  const int n[3] = {domain_.nx + (a == 0), domain_.ny + (a == 1), domain_.nz + (a == 2)};
-  int i0[3];
-  float f[3];
-  for (int b = 0; b < 3; ++b) {
-    const float q = (x[b] - domain_.min[b]) / h - (b == a ? 0.0f : 0.5f);
-    const float c = std::clamp(q, 0.0f, float(n[b] - 1));
-    i0[b] = std::min(int(std::floor(c)), std::max(n[b] - 2, 0));
-    f[b] = n[b] > 1 ? c - float(i0[b]) : 0.0f;
-  }
-  const std::size_t sx = std::size_t(n[0]), sy = std::size_t(n[1]);
-  const int ox = n[0] > 1, oy = n[1] > 1, oz = n[2] > 1;
-  auto at = [&](int dx, int dy, int dz) {
-    return field[std::size_t(i0[0] + dx * ox) +
-                 sx * (std::size_t(i0[1] + dy * oy) + sy * std::size_t(i0[2] + dz * oz))];
-  };
-  const float c00 = at(0, 0, 0) + f[0] * (at(1, 0, 0) - at(0, 0, 0));
-  const float c10 = at(0, 1, 0) + f[0] * (at(1, 1, 0) - at(0, 1, 0));
-  const float c01 = at(0, 0, 1) + f[0] * (at(1, 0, 1) - at(0, 0, 1));
-  const float c11 = at(0, 1, 1) + f[0] * (at(1, 1, 1) - at(0, 1, 1));
-  const float c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
-  return c0 + f[2] * (c1 - c0);
+  return faceStencil(domain_, a, x).lerp(field);
 }
 
 glm::vec3 FlipSolver::sampleGradient(int a, const std::vector<float>& field, const glm::vec3& x) const {
@@ -1108,7 +1102,7 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
             }
             return;
           }
-          glm::vec3 unew, uold;
+          glm::vec3 unew(0.0f), uold(0.0f);
           for (int c = 0; c < 3; ++c) {
             const glm::vec2 both = samplePair(c, vel_[c], old_[c], x[p]);
             unew[c] = both.x;
