@@ -305,7 +305,8 @@ nlohmann::json World::statsJson() const {
                    {"max_speed", l.maxSpeed},
                    {"max_curvature", l.maxCurvature},
                    {"max_compression", l.maxCompression},
-                   {"relax_iterations", l.densityIterations}};
+                   {"relax_iterations", l.densityIterations},
+                   {"viscosity_iterations", l.viscosityIterations}};
   }
   if (!bodies_.empty()) {
     nlohmann::json bodies = nlohmann::json::array();

@@ -489,8 +489,6 @@ void FlipSolver::classify(const UniformGrid<float>& surface, std::span<const glm
 }
 
 // kappa = div(grad phi / |grad phi|) at the cell centres by central differences, clamped to what the grid
-// resolves (|kappa| <= 1/h).
-// kappa = div(grad phi / |grad phi|) at the cell centres by central differences, clamped to what the grid
 // resolves (|kappa| <= 1/h). The SDF of a surface carried by particles has bumps of the particles' spacing,
 // whose curvature is of order 1/h; a surface-tension force driven by them is noise at the grid scale (and
 // parasitic currents). So the curvature is taken from the SDF smoothed by `passes` binomial [1 2 1] / 4
@@ -1062,6 +1060,12 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
       for (float& v : vel_[a]) v += g;
     }
     classify(surface, x, vol);
+    if (s.viscosity > 0.0f) {
+      auto viscosityScope = profiler.scope("viscosity");
+      const ViscositySolver::Result r =
+          viscositySolver_.solve(domain_, phi_, cellOpen_, open_, vel_, s.viscosity * dt, 1e-4, 500);
+      stats.viscosityIterations = r.iterations;
+    }
     curvature(s);
     stats.maxCurvature = 0.0f;
     for (std::size_t c = 0; c < phi_.size(); ++c)

@@ -7,11 +7,11 @@
 // scene's bodies) enter through the fraction of each cell face that is open to the liquid (Batty, Bertails &
 // Bridson 2007), so curved containers are not staircases; their walls are free-slip.
 //
-// One step: particles -> grid (trilinear weights), gravity, projection (pressure by MIC(0)-preconditioned
-// conjugate gradients), extrapolation of the velocity a few cells past the liquid (tangent to the bodies
-// inside them), grid -> particles (FLIP blended with PIC, all PIC next to a body), second-order advection
-// through the projected field with the particles kept out of the solids, and a density relaxation that
-// moves bunched particles apart. docs/liquid.md gives each step and why it is there.
+// One step: particles -> grid (trilinear weights), gravity, viscosity (viscosity.h; when on), projection
+// (pressure by MIC(0)-preconditioned conjugate gradients), extrapolation of the velocity a few cells past the
+// liquid (tangent to the bodies inside them), grid -> particles (FLIP blended with PIC, all PIC next to a
+// body), second-order advection through the projected field with the particles kept out of the solids, and a
+// density relaxation that moves bunched particles apart. docs/liquid.md gives each step and why it is there.
 #pragma once
 
 #include <array>
@@ -28,6 +28,7 @@
 #include "engine/profiler.h"
 #include "engine/uniform_grid.h"
 #include "sim/liquid/flip_stats.h"
+#include "sim/liquid/viscosity.h"
 
 namespace eddy {
 
@@ -57,6 +58,9 @@ struct FlipSettings {
   int curvatureSmoothing = 2;  // binomial filter passes over the SDF before its curvature is taken
   // Fraction of the particles' bunching undone each step by moving them apart (0 = off, 1 = all of it).
   float densityRelaxation = 1.0f;
+  // Kinematic viscosity nu (m^2/s), one implicit step of the viscous stress before the projection
+  // (viscosity.h); 0 = inviscid.
+  float viscosity = 0.0f;
   // The affine particle-in-cell transfer (APIC; Jiang et al. 2015) in place of the FLIP/PIC blend: each
   // particle carries its velocity's gradient C, gives the grid u_p + C (x_f - x_p), and takes back the
   // interpolated velocity and its gradient. Rotation and shear survive the round trip (PIC damps them) and
@@ -131,6 +135,7 @@ class FlipSolver {
   void sweep(bool backward, F&& row) const;
 
   LiquidDomain domain_;
+  ViscositySolver viscositySolver_;
   std::vector<float> corner_;   // solid distance at the (nx+1)(ny+1)(nz+1) corners
   std::vector<float> open_[3];  // per face of each axis: the fraction open to the liquid
   std::vector<float> vel_[3];   // face velocities after the projection

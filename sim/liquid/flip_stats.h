@@ -14,6 +14,7 @@ struct FlipStats {
   float maxCurvature = 0.0f;    // 1/m, largest |kappa| at the free surface
   float maxCompression = 0.0f;  // the largest excess of particle volume over a cell's volume (fraction)
   int densityIterations = 0;    // iterations of the density relaxation's solve
+  int viscosityIterations = 0;  // conjugate-gradient iterations of the viscous step (0 when inviscid)
 };
 
 }  // namespace eddy

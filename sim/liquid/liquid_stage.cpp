@@ -58,7 +58,11 @@ const ParameterBindings<LiquidSettings>& LiquidStage::bindings() {
                    "particles' grid-scale bumps fourfold and moves a sphere's surface by h^2 / (2 R).")
           .real("liquid.density_relaxation", &S::densityRelaxation, 0.0, 1.0, "",
                 "Fraction of the particles' bunching undone each step by moving them apart (keeps the "
-                "liquid's volume; 0 = off).");
+                "liquid's volume; 0 = off).")
+          .real("liquid.viscosity", &S::viscosity, 0.0, 1.0, "m^2/s",
+                "Kinematic viscosity of the liquid, solved implicitly (stable at any value) with a "
+                "stress-free surface and free-slip walls: water 1e-6, olive oil 1e-4, honey about 1e-2; "
+                "0 = inviscid.");
   return b;
 }
 
@@ -112,6 +116,7 @@ void LiquidStage::configure(const ParameterSet& p) {
   flip_.curvatureSmoothing = settings_.curvatureSmoothing;
   flip_.densityRelaxation = settings_.densityRelaxation;
   flip_.affine = settings_.affine;
+  flip_.viscosity = settings_.viscosity;
 }
 
 void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid) {

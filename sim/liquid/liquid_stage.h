@@ -33,6 +33,7 @@ struct LiquidSettings {
   int curvatureSmoothing = 2;
   float densityRelaxation = 1.0f;
   bool affine = false;  // liquid.transfer = apic
+  float viscosity = 0.0f;
 };
 
 class LiquidStage final : public Stage {

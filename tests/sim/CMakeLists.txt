@@ -6,6 +6,7 @@ add_subdirectory(surface)
 eddy_add_test(sim_tests SOURCES splat_test.cpp world_test.cpp emitters_test.cpp operations_test.cpp health_test.cpp
               checkpoint_test.cpp thermo/thermo_test.cpp bodies/walls_test.cpp bodies/bodies_test.cpp
               bodies/mesh_test.cpp bodies/body_heat_test.cpp liquid/liquid_test.cpp
+              liquid/viscosity_test.cpp
               LIBS eddy_sim)
 
 # Long physics runs (a minute or less each): labelled so a sanitizer build may leave them out.

@@ -1,5 +1,5 @@
 // The free-surface liquid's long runs (the physics label): Martin & Moyce's dam break, its volume over 10 s,
-// Rayleigh's drop oscillation and the Young-Laplace rest of a drop.
+// Rayleigh's drop oscillation with Lamb's viscous damping and the Young-Laplace rest of a drop.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -83,15 +83,32 @@ TEST(Liquid, DamBreakKeepsItsVolume) {
   EXPECT_LE(worst, 0.04);
 }
 
-// The l = 2 oscillation of a drop in zero gravity (wobbling-drop): Rayleigh's omega^2 = 8 sigma / (rho R^3)
-// with the outer fluid's correction 24 sigma / (R^3 (3 rho + 2 rho_o)); the period within 10%, and the
-// amplitude decays.
-TEST(Liquid, WobblingDropHasRayleighsPeriod) {
+// The wobbling drop's l = 2 oscillation, run for `duration` seconds: the zero crossings of its elongation
+// (its second moment along y less that across, m^2), the times and sizes of its extremes, and the
+// least-squares decay rate of the extremes (1/s).
+struct Wobble {
+  double release = 0.0;
+  std::vector<double> crossings, peakTimes, peaks;
+  double decayRate() const {
+    double mt = 0.0, ml = 0.0;
+    for (std::size_t i = 0; i < peaks.size(); ++i) {
+      mt += peakTimes[i];
+      ml += std::log(peaks[i]);
+    }
+    mt /= double(peaks.size());
+    ml /= double(peaks.size());
+    double num = 0.0, den = 0.0;
+    for (std::size_t i = 0; i < peaks.size(); ++i) {
+      num += (peakTimes[i] - mt) * (std::log(peaks[i]) - ml);
+      den += (peakTimes[i] - mt) * (peakTimes[i] - mt);
+    }
+    return -num / den;
+  }
+};
+
+Wobble wobble(double duration, const std::vector<std::string>& overrides = {}) {
   World w;
-  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/wobbling-drop.json"));
-  const double sigma = 0.07, rho = 1000.0, rhoOut = 1.2, R = 0.01;
-  const double period = 2 * std::numbers::pi / std::sqrt(24 * sigma / (R * R * R * (3 * rho + 2 * rhoOut)));
-  // The drop's elongation: its second moment along y less that across.
+  w.load(loadSceneFile(std::string(EDDY_ASSET_DIR) + "/scenes/wobbling-drop.json"), 1, overrides);
   auto elongation = [&] {
     const Vortons& v = w.vortons();
     glm::dvec3 c(0.0), m(0.0);
@@ -103,26 +120,53 @@ TEST(Liquid, WobblingDropHasRayleighsPeriod) {
     }
     return (m.y - 0.5 * (m.x + m.z)) / double(v.size());
   };
-  std::vector<double> t{0.0}, q{elongation()}, crossings, peaks;
-  while (t.back() < 2.6 * period) {
+  Wobble r;
+  std::vector<double> t{0.0}, q{elongation()};
+  r.release = q.front();
+  while (t.back() < duration) {
     w.step();
     t.push_back(w.stats().time);
     q.push_back(elongation());
     const std::size_t n = q.size();
     if ((q[n - 2] > 0.0) != (q[n - 1] > 0.0))
-      crossings.push_back(t[n - 2] + (t[n - 1] - t[n - 2]) * q[n - 2] / (q[n - 2] - q[n - 1]));
-    if (n >= 3 && std::abs(q[n - 2]) > std::abs(q[n - 3]) && std::abs(q[n - 2]) >= std::abs(q[n - 1]))
-      peaks.push_back(std::abs(q[n - 2]));
+      r.crossings.push_back(t[n - 2] + (t[n - 1] - t[n - 2]) * q[n - 2] / (q[n - 2] - q[n - 1]));
+    if (n >= 3 && std::abs(q[n - 2]) > std::abs(q[n - 3]) && std::abs(q[n - 2]) >= std::abs(q[n - 1])) {
+      r.peakTimes.push_back(t[n - 2]);
+      r.peaks.push_back(std::abs(q[n - 2]));
+    }
   }
-  ASSERT_GE(crossings.size(), 4u);
-  const double measured = 2.0 * (crossings.back() - crossings.front()) / double(crossings.size() - 1);
+  return r;
+}
+
+// The l = 2 oscillation of a drop in zero gravity (wobbling-drop): Rayleigh's omega^2 = 8 sigma / (rho R^3)
+// with the outer fluid's correction 24 sigma / (R^3 (3 rho + 2 rho_o)); the period within 10%, and the
+// amplitude decays. With a viscosity the amplitude decays as exp(-t / tau), Lamb's tau = R^2 / ((l - 1)
+// (2 l + 1) nu) = R^2 / (5 nu) for a weakly damped drop (omega tau >> 1; here about 12): the rate the
+// viscosity adds to the inviscid run's (the transfer's own small damping) within 15% of 1 / tau.
+TEST(Liquid, WobblingDropHasRayleighsPeriodAndLambsDamping) {
+  const double sigma = 0.07, rho = 1000.0, rhoOut = 1.2, R = 0.01, nu = 4e-5;
+  const double period = 2 * std::numbers::pi / std::sqrt(24 * sigma / (R * R * R * (3 * rho + 2 * rhoOut)));
+  const Wobble inviscid = wobble(1.0);
+  ASSERT_GE(inviscid.crossings.size(), 4u);
+  const std::vector<double>& c = inviscid.crossings;
+  const double measured = 2.0 * (c.back() - c.front()) / double(c.size() - 1);
   std::printf("wobbling drop: period %.4f s, Rayleigh %.4f s (%+.1f%%); elongation %.3e at release, peaks",
-              measured, period, 100 * (measured / period - 1), q.front());
-  for (double p : peaks) std::printf(" %.3e", p);
+              measured, period, 100 * (measured / period - 1), inviscid.release);
+  for (double p : inviscid.peaks) std::printf(" %.3e", p);
   std::printf("\n");
   EXPECT_NEAR(measured / period, 1.0, 0.10);
-  ASSERT_GE(peaks.size(), 3u);
-  EXPECT_LT(peaks.back(), q.front());
+  ASSERT_GE(inviscid.peaks.size(), 5u);
+  EXPECT_LT(inviscid.peaks.back(), inviscid.release);
+
+  const Wobble viscous = wobble(1.0, {"liquid.viscosity=" + std::to_string(nu)});
+  ASSERT_GE(viscous.peaks.size(), 5u);
+  const double lamb = 5.0 * nu / (R * R);
+  const double added = viscous.decayRate() - inviscid.decayRate();
+  std::printf(
+      "viscous drop (nu %.0e m^2/s): decay rate %.3f /s, inviscid %.3f /s, added %.3f /s against Lamb's "
+      "5 nu / R^2 = %.3f /s (%+.1f%%)\n",
+      nu, viscous.decayRate(), inviscid.decayRate(), added, lamb, 100 * (added / lamb - 1));
+  EXPECT_NEAR(added / lamb, 1.0, 0.15);
 }
 
 // A spherical drop with surface tension and no gravity is at rest (Young-Laplace). The currents the
