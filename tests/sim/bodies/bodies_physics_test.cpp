@@ -1,6 +1,6 @@
 // Bodies in running scenes: a released sphere's acceleration against the added-mass law, no particle ever
-// inside a body (fixed in a stream, and moving), a kinematic body capping dt, the shipped body scenes doing
-// what they show. Each prints what it measured.
+// inside a body (fixed in a stream, and moving), a kinematic body capping dt, a hot sphere starting a plume,
+// the shipped body scenes doing what they show. Each prints what it measured.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -223,6 +223,40 @@ TEST(BodyScenes, RingPassesThroughTheMeshTorus) {
       w.stats().time, y, torusY, -deepest);
   EXPECT_GT(y, torusY + 0.15f);  // through the hole and on (it travels about 0.3 m/s)
   EXPECT_GE(deepest, 0.0f);
+}
+
+// A sphere held 100 K above still air heats the fluid around it, exactly by what its wall reports, and the
+// warmed fluid rises above it: a plume starts.
+TEST(BodyHeat, HotSphereInStillAirSeedsItsFluidAndStartsAPlume) {
+  World w;
+  w.load(parseScene(R"({"version": 1, "name": "hot", "parameters": {"fluid.ambient_density": 1.2,
+      "thermo.equation_of_state": "ideal_gas", "fluid.heat_diffusivity": 5e-4, "time.dt": 0.02,
+      "remesh.spacing": 0.04, "velocity.solver": "treecode", "velocity.theta": 0.8},
+    "emitters": [],
+    "bodies": [{"type": "sphere", "radius": 0.2, "position": [0, 0, 0], "temperature": 393.15}]})",
+                    "hot.json"));
+  double reported = 0.0, rise = 0.0;
+  for (int n = 1; n <= 200; ++n) {
+    w.step();
+    reported += w.stats().thermo.bodyHeat;
+  }
+  const Vortons& v = w.vortons();
+  double content = 0.0, moment = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    content += v.temperature[i] * v.volume[i];
+    moment += v.temperature[i] * v.volume[i] * v.position[i].y;
+  }
+  rise = moment / content;
+  const double heat = w.stats().thermo.totals.heat;
+  std::printf(
+      "[ measured ] hot sphere after %.1f s: %zu vortons, heat %.6g J (reported through the wall "
+      "%.6g J), heat centroid %.3f m above the sphere's centre, max T' %.1f K\n",
+      w.stats().time, v.size(), heat, reported, rise, w.stats().thermo.totals.maxTemperature);
+  EXPECT_GT(v.size(), 500u);
+  EXPECT_GT(heat, 0.0);
+  EXPECT_NEAR(heat / reported, 1.0, 1e-9);
+  EXPECT_GT(rise, 0.2);  // above the sphere's equator by more than its radius
+  EXPECT_LE(w.stats().thermo.totals.maxTemperature, 100.0 + 1e-6);
 }
 
 }  // namespace

@@ -147,38 +147,6 @@ TEST(BodyHeat, HeatedGroundWarmsTheFluidOnItAndTheBudgetCloses) {
 // A hot sphere in still air that no vorton carries: the remesh seeds fluid beside it, the wall heats that,
 // and the warm air rises (the ideal gas's buoyancy through the baroclinic term). The heat the fluid holds is
 // exactly what the wall gave, and its centroid climbs above the sphere.
-TEST(BodyHeat, HotSphereInStillAirSeedsItsFluidAndStartsAPlume) {
-  World w;
-  w.load(parseScene(R"({"version": 1, "name": "hot", "parameters": {"fluid.ambient_density": 1.2,
-      "thermo.equation_of_state": "ideal_gas", "fluid.heat_diffusivity": 5e-4, "time.dt": 0.02,
-      "remesh.spacing": 0.04, "velocity.solver": "treecode", "velocity.theta": 0.8},
-    "emitters": [],
-    "bodies": [{"type": "sphere", "radius": 0.2, "position": [0, 0, 0], "temperature": 393.15}]})",
-                    "hot.json"));
-  double reported = 0.0, rise = 0.0;
-  for (int n = 1; n <= 200; ++n) {
-    w.step();
-    reported += w.stats().thermo.bodyHeat;
-  }
-  const Vortons& v = w.vortons();
-  double content = 0.0, moment = 0.0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    content += v.temperature[i] * v.volume[i];
-    moment += v.temperature[i] * v.volume[i] * v.position[i].y;
-  }
-  rise = moment / content;
-  const double heat = w.stats().thermo.totals.heat;
-  std::printf(
-      "[ measured ] hot sphere after %.1f s: %zu vortons, heat %.6g J (reported through the wall "
-      "%.6g J), heat centroid %.3f m above the sphere's centre, max T' %.1f K\n",
-      w.stats().time, v.size(), heat, reported, rise, w.stats().thermo.totals.maxTemperature);
-  EXPECT_GT(v.size(), 500u);
-  EXPECT_GT(heat, 0.0);
-  EXPECT_NEAR(heat / reported, 1.0, 1e-9);
-  EXPECT_GT(rise, 0.2);  // above the sphere's equator by more than its radius
-  EXPECT_LE(w.stats().thermo.totals.maxTemperature, 100.0 + 1e-6);
-}
-
 // A body with a heat capacity cools by what it gives the fluid: m c dT_body = -Q, Q the heat through its
 // wall, which is also the fluid's gain; it gives less than the same sphere held at its first temperature.
 TEST(BodyHeat, ABodyWithAHeatCapacityCoolsByTheHeatItGives) {
