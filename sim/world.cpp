@@ -125,17 +125,30 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
       for (const Body& b : bodies->bodies()) d = std::min(d, b.distance(x));
       return d;
     };
+    // The velocity of the nearest solid's material: a kinematic body's, or zero for the plane.
+    auto solidVelocity = [bodies, wall](const glm::vec3& x) {
+      float nearest = wall ? wall->distance(x) : 1e30f;
+      glm::vec3 u(0.0f);
+      for (const Body& b : bodies->bodies()) {
+        const float d = b.distance(x);
+        if (d < nearest) {
+          nearest = d;
+          u = b.pointVelocity(x);
+        }
+      }
+      return u;
+    };
     for (std::size_t i = 0; i < bodies_.bodies().size(); ++i) {
-      if (bodies_.bodies()[i].motion != BodyMotion::Static) {
+      if (bodies_.bodies()[i].motion == BodyMotion::Dynamic) {
         throw InputError(
-            describe(scene.path, "bodies",
+            describe(scene.path, "bodies[" + std::to_string(i) + "].motion",
                      "body '" + bodies_.bodies()[i].name +
-                         "' has a motion: a liquid's solids (liquid.model = flip) must be static"),
+                         "' is dynamic: a liquid's bodies (liquid.model = flip) are static or kinematic"),
             {"liquid.model"});
       }
     }
     liquid_->configure(params_);
-    liquid_->setSolids(domain, solid);
+    liquid_->setSolids(domain, solid, solidVelocity, &bodies_);
     LiquidEmission emission;
     emission.domain = domain;
     emission.densityExcess = liquid.density - VorticitySource::bindings().read(params_).ambientDensity;
@@ -200,6 +213,7 @@ void World::placeBody(std::size_t i, const glm::vec3& position, const glm::vec3&
   if (i >= bodies_.bodies().size()) return;
   bodies_.place(i, position, bodies_.bodies()[i].orientation, velocity);
   bodyViews_ = bodies_.views();
+  if (liquidMode_) liquid_->moveSolids();
 }
 
 void World::setVortons(Vortons v, std::vector<glm::vec3> velocity) {

@@ -50,8 +50,10 @@ void locate(const glm::vec3& q, const int n[3], int i0[3], float f[3]) {
 
 }  // namespace
 
-void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid) {
+void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid,
+                           SolidVelocity solidVelocity) {
   domain_ = domain;
+  solidVelocity_ = solid ? std::move(solidVelocity) : SolidVelocity{};
   const int nx = domain.nx, ny = domain.ny, nz = domain.nz;
   const std::size_t cx = std::size_t(nx) + 1, cy = std::size_t(ny) + 1, cz = std::size_t(nz) + 1;
   corner_.assign(cx * cy * cz, 1e30f);
@@ -109,6 +111,26 @@ void FlipSolver::setDomain(const LiquidDomain& domain, const std::function<float
     });
   }
   hasBodies_ = bool(solid);
+  // The moving solids' velocity on the faces within two cells of a body (elsewhere it is never read).
+  for (int a = 0; a < 3; ++a) {
+    const int fx = nx + (a == 0), fy = ny + (a == 1), fz = nz + (a == 2);
+    solidVel_[a].assign(solidVelocity_ ? std::size_t(fx) * fy * fz : 0, 0.0f);
+    if (!solidVelocity_) continue;
+    parallel::forEach(0, std::size_t(fz), [&](std::size_t kk) {
+      const int k = int(kk);
+      for (int j = 0; j < fy; ++j)
+        for (int i = 0; i < fx; ++i) {
+          const int ia[3] = {i, j, k}, n[3] = {nx, ny, nz};
+          if (ia[a] == 0 || ia[a] == n[a]) continue;  // the box's walls are at rest
+          glm::vec3 x = domain.min + domain.h * glm::vec3(float(i), float(j), float(k));
+          for (int b = 0; b < 3; ++b)
+            if (b != a) x[b] += 0.5f * domain.h;
+          if (bodyDistance(x) > 2.0f * domain.h) continue;
+          solidVel_[a][std::size_t(i) + std::size_t(fx) * (std::size_t(j) + std::size_t(fy) * k)] =
+              solidVelocity_(x)[a];
+        }
+    });
+  }
   // Each cell's open part: the mean of its faces' open fractions (at least a quarter, so that a sliver's
   // share stays bounded); the box's own walls close faces without cutting the cell.
   cellOpen_.assign(cells, 1.0f);
@@ -671,9 +693,15 @@ void FlipSolver::project(float dt, const FlipSettings& s, double divergence, Fli
       for (int side = 0; side < 2; ++side) {
         int f[3] = {ijk[0], ijk[1], ijk[2]};
         if (side == 1) f[a] += 1;
-        const float w = flux_[a][face(a, f[0], f[1], f[2])];
-        const float u = vel_[a][face(a, f[0], f[1], f[2])];
+        const std::size_t fid = face(a, f[0], f[1], f[2]);
+        const float w = flux_[a][fid];
+        const float u = vel_[a][fid];
         b -= double(w) * (side == 1 ? u : -u);
+        // A moving solid's share of the face carries its own velocity (Batty et al. 2007's divergence).
+        if (solidVelocity_ && w < 1.0f) {
+          const float us = solidVel_[a][fid];
+          b -= double(1.0f - w) * (side == 1 ? us : -us);
+        }
         if (w <= 0.0f) continue;
         const int nb = ijk[a] + (side == 1 ? 1 : -1);
         if (nb < 0 || nb >= n[a]) continue;
@@ -895,6 +923,9 @@ glm::vec3 FlipSolver::keepOut(glm::vec3 y, glm::vec3& u) const {
   const float h = domain_.h, margin = 0.25f * h;
   const float dist = solidDistance(y);
   if (dist < margin) {
+    // The wall's velocity: a moving body's where it is the nearer solid, else the box's (zero).
+    const bool onBody = solidVelocity_ && bodyDistance(y) <= dist;
+    const glm::vec3 wall = onBody ? solidVelocity_(y) : glm::vec3(0.0f);
     const float e = 0.25f * h;
     glm::vec3 g{solidDistance(y + glm::vec3(e, 0, 0)) - solidDistance(y - glm::vec3(e, 0, 0)),
                 solidDistance(y + glm::vec3(0, e, 0)) - solidDistance(y - glm::vec3(0, e, 0)),
@@ -903,8 +934,8 @@ glm::vec3 FlipSolver::keepOut(glm::vec3 y, glm::vec3& u) const {
     if (len > 1e-12f) {
       g /= len;
       y += (margin - dist) * g;
-      const float un = glm::dot(u, g);
-      if (un < 0.0f) u -= un * g;  // free slip: no velocity into the wall
+      const float un = glm::dot(u - wall, g);
+      if (un < 0.0f) u -= un * g;  // free slip: no velocity into the wall, relative to the wall
     }
   }
   return glm::clamp(y, domain_.min + glm::vec3(margin), domain_.max() - glm::vec3(margin));
@@ -913,7 +944,7 @@ glm::vec3 FlipSolver::keepOut(glm::vec3 y, glm::vec3& u) const {
 // Faces inside a body (closed, not the box's walls) get the extrapolated velocity less its component along
 // the body's normal (Bridson, "Fluid Simulation for Computer Graphics", 2nd ed., sec. 5.5): particles next
 // to a curved wall then slide along it instead of being carried into it and piled up against it by the
-// push-out. The static walls' own velocity is zero.
+// push-out. A moving body's normal velocity replaces the component taken away.
 void FlipSolver::constrainToSolids() {
   const LiquidDomain& d = domain_;
   const float e = 0.25f * d.h;
@@ -941,7 +972,8 @@ void FlipSolver::constrainToSolids() {
           }
           g /= len;
           const glm::vec3 u = velocity(snapshot_, x);
-          vel_[a][id] = (u - glm::dot(u, g) * g)[a];
+          const float wall = solidVelocity_ ? glm::dot(solidVelocity_(x), g) : 0.0f;
+          vel_[a][id] = (u - (glm::dot(u, g) - wall) * g)[a];
         }
     });
   }

@@ -72,7 +72,12 @@ class FlipSolver {
  public:
   // Sets the box and samples the solids' signed distance (positive in the liquid's space, negative in a
   // solid) at the cell corners; `solid` is called for corners of the box only. Rebuilds the open fractions.
-  void setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid);
+  // `solidVelocity`, when given, is the velocity of the solids' material at a point (a moving body's; the
+  // box's walls are at rest): the liquid then meets it with u . n = U_solid . n (Batty, Bertails & Bridson
+  // 2007). Call again after the solids move.
+  using SolidVelocity = std::function<glm::vec3(const glm::vec3&)>;
+  void setDomain(const LiquidDomain& domain, const std::function<float(const glm::vec3&)>& solid,
+                 SolidVelocity solidVelocity = {});
   const LiquidDomain& domain() const { return domain_; }
 
   // Advances the particles (positions x, velocities u, volumes vol; vorticity `omega` is written: the curl
@@ -121,7 +126,8 @@ class FlipSolver {
   glm::vec3 velocity(const std::vector<float>* field, const glm::vec3& x) const;
   void constrainToSolids();
   void advect(std::span<glm::vec3> x, std::span<glm::vec3> u, float dt) const;
-  // x moved out of the solids and into the box (free slip: u loses its component into a wall).
+  // x moved out of the solids and into the box (free slip: u loses its component into a wall, relative to
+  // the wall's own velocity).
   glm::vec3 keepOut(glm::vec3 x, glm::vec3& u) const;
   void relaxDensity(std::span<glm::vec3> x, std::span<glm::vec3> u, std::span<const float> vol,
                     const FlipSettings& s, FlipStats& stats);
@@ -143,6 +149,8 @@ class FlipSolver {
   std::vector<float> solidCentre_;  // the bodies' signed distance at the cell centres
   std::vector<float> cellOpen_;     // each cell's open part (fraction of its volume)
   bool hasBodies_ = false;          // the bodies' signed distance at the cell centres
+  SolidVelocity solidVelocity_;     // empty: every solid at rest
+  std::vector<float> solidVel_[3];  // per face near a body: the solid's velocity component along the axis
   std::vector<float> snapshot_[3];  // vel_ before constrainToSolids
   std::vector<float> old_[3];       // as transferred from the particles (FLIP's reference)
   std::vector<float> weight_[3];    // transfer weights

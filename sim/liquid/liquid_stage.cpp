@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <glm/geometric.hpp>
+
 #include "engine/error.h"
 #include "sim/stages/integrate_stage.h"
 #include "sim/stages/vorticity_source.h"
@@ -117,16 +119,45 @@ void LiquidStage::configure(const ParameterSet& p) {
   flip_.densityRelaxation = settings_.densityRelaxation;
   flip_.affine = settings_.affine;
   flip_.viscosity = settings_.viscosity;
+  const VorticitySettings fluid = VorticitySource::bindings().read(p);
+  motion_.gravity = fluid.gravity;
+  motion_.ambientDensity = fluid.ambientDensity;
 }
 
-void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid) {
-  solver_.setDomain(domain, solid);
+void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid,
+                            FlipSolver::SolidVelocity velocity, BodySystem* bodies) {
+  domain_ = domain;
+  solid_ = std::move(solid);
+  scene_ = bodies;
+  const bool kinematic = bodies && std::any_of(bodies->bodies().begin(), bodies->bodies().end(),
+                                               [](const Body& b) { return b.motion != BodyMotion::Static; });
+  bodies_ = kinematic ? bodies : nullptr;
+  solidVelocity_ = std::move(velocity);
+  moveSolids();
+}
+
+void LiquidStage::moveSolids() {
+  // The solids' velocity is only sampled where some body moves: at rest the walls need none.
+  const bool moving =
+      scene_ && std::any_of(scene_->bodies().begin(), scene_->bodies().end(), [](const Body& b) {
+        return b.motion != BodyMotion::Static || glm::length(b.velocity) > 0.0f ||
+               glm::length(b.angularVelocity) > 0.0f;
+      });
+  solver_.setDomain(domain_, solid_, moving ? solidVelocity_ : FlipSolver::SolidVelocity{});
 }
 
 void LiquidStage::run(SimState& state, StepContext& context) {
   Vortons& v = state.vortons;
   state.velocity.resize(v.size(), glm::vec3(0.0f));
-  const double dt = std::min(maxDt_, solver_.stableStep(state.velocity, cfl_, flip_));
+  double dt = std::min(maxDt_, solver_.stableStep(state.velocity, cfl_, flip_));
+  if (bodies_) {
+    // A moving wall advances at most time.cfl cells a step, so it cannot pass particles.
+    const double speed = bodies_->maxSurfaceSpeed();
+    if (speed > 0.0) dt = std::min(dt, cfl_ * double(domain_.h) / speed);
+    auto scope = context.profiler.scope("bodies");
+    bodies_->advance(dt, motion_, state.density, state.stats.time + dt);
+    moveSolids();
+  }
   context.dt = dt;
   const double target = std::accumulate(v.volume.begin(), v.volume.end(), 0.0);
   // APIC's per-particle C lives in state.gradient (the particles' velocity gradient); FLIP keeps none.

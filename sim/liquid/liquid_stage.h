@@ -4,17 +4,20 @@
 // the vorticity of the liquid's flow at its position; their velocities are the liquid's own (FLIP keeps
 // them between steps), held in SimState::velocity, and with liquid.transfer = apic each particle's velocity
 // gradient in SimState::gradient (state too). The stage sets the step: dt = min(time.dt, the CFL bound, the
-// capillary bound), and advances the clock.
+// capillary bound, and with moving bodies time.cfl * h over their fastest surface speed), moves the
+// kinematic bodies over it, resamples the solids at their new pose, and advances the clock.
 // Parameters: liquid.*, and time.dt, time.cfl, fluid.gravity, fluid.ambient_density.
 // Reads: vortons, velocity, gradient, sdf (the last step's surface), stats.liquidVolume. Writes: vortons
 // (position, vorticity), velocity, gradient, stats (step, time, dt, liquid); context.dt.
-// Profiler rows: transfer, pressure, advect (sim/liquid/flip_solver.h).
+// Profiler rows: transfer, pressure, advect, relax, viscosity (sim/liquid/flip_solver.h); bodies when a
+// body moves.
 #pragma once
 
 #include <functional>
 #include <string>
 
 #include "engine/parameter_bindings.h"
+#include "sim/bodies/body_system.h"
 #include "sim/liquid/flip_solver.h"
 #include "sim/stage.h"
 
@@ -50,8 +53,13 @@ class LiquidStage final : public Stage {
   void configure(const ParameterSet& p) override;
   void run(SimState& state, StepContext& context) override;
 
-  // The solids' signed distance (positive in the liquid's space) and the domain; call after configure.
-  void setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid);
+  // The solids' signed distance (positive in the liquid's space) and their velocity, and the domain; call
+  // after configure. `bodies` (may be null) are the scene's bodies: when one is kinematic, the stage moves
+  // them each step and resamples the solids.
+  void setSolids(const LiquidDomain& domain, std::function<float(const glm::vec3&)> solid,
+                 FlipSolver::SolidVelocity velocity = {}, BodySystem* bodies = nullptr);
+  // Resamples the solids where the bodies are now (a body was placed between steps: the demo's drag).
+  void moveSolids();
   const FlipSolver& solver() const { return solver_; }
 
  private:
@@ -59,6 +67,12 @@ class LiquidStage final : public Stage {
   FlipSettings flip_;
   double maxDt_ = 0.01, cfl_ = 0.5;
   FlipSolver solver_;
+  LiquidDomain domain_;
+  std::function<float(const glm::vec3&)> solid_;
+  FlipSolver::SolidVelocity solidVelocity_;
+  BodySystem* scene_ = nullptr;   // the scene's bodies (may be null)
+  BodySystem* bodies_ = nullptr;  // the same, non-null only when some body is kinematic
+  BodyMotionSettings motion_;
 };
 
 }  // namespace eddy

@@ -83,6 +83,51 @@ TEST(Liquid, DamBreakKeepsItsVolume) {
   EXPECT_LE(worst, 0.04);
 }
 
+// A kinematic ball plunged into still water and held there: the water it displaces raises the level by
+// V / A (Archimedes' displacement), no particle is ever inside the moving ball, and the liquid keeps its
+// volume.
+TEST(Liquid, PlungedBallRaisesTheLevelByItsVolume) {
+  const double R = 0.05, side = 0.3, depth = 0.12;
+  World w;
+  w.load(parse(R"({"version": 1, "name": "plunge", "parameters": {"liquid.model": "flip",
+    "liquid.spacing": 0.01, "liquid.domain_min": [-0.15, 0, -0.15], "liquid.domain_max": [0.15, 0.25, 0.15],
+    "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0, "walls.panel_spacing": 0.01},
+    "bodies": [{"type": "sphere", "name": "plunger", "radius": 0.05, "motion": "kinematic",
+      "keyframes": [{"time": 0.0, "position": [0, 0.22, 0]}, {"time": 0.4, "position": [0, 0.06, 0]}]}],
+    "emitters": [{"type": "liquid_box", "min": [-0.15, 0, -0.15], "max": [0.15, 0.12, 0.15]}]})"));
+  auto meanHeight = [&] {
+    const std::vector<float> heights = surfaceHeights(w.sdf());
+    double sum = 0.0;
+    for (float y : heights) sum += y;
+    return sum / double(heights.size());
+  };
+  const double level0 = meanHeight(), volume0 = w.stats().liquidVolume;
+  std::size_t inside = 0;
+  double worstVolume = 0.0, rise = 0.0;
+  int samples = 0;
+  while (w.stats().time < 1.4) {
+    w.step();
+    const glm::vec3 c = w.bodies().bodies()[0].position;
+    for (const glm::vec3& p : w.vortons().position)
+      if (glm::length(p - c) < float(R)) ++inside;
+    worstVolume = std::max(worstVolume, std::abs(w.stats().liquidVolume / volume0 - 1.0));
+    if (w.stats().time > 0.8) {  // the ball at rest: the level's mean over the sloshing
+      rise += meanHeight() - level0;
+      ++samples;
+    }
+  }
+  rise /= double(samples);
+  const double expected = 4.0 / 3.0 * std::numbers::pi * R * R * R / (side * side);
+  std::printf(
+      "plunged ball: level rises %.2f mm against V / A = %.2f mm (%+.1f%%), %zu particle-steps inside the "
+      "ball, "
+      "largest volume change %.2f%%, depth %.2f m\n",
+      1e3 * rise, 1e3 * expected, 100 * (rise / expected - 1), inside, 100 * worstVolume, depth);
+  EXPECT_EQ(inside, 0u);
+  EXPECT_NEAR(rise / expected, 1.0, 0.2);
+  EXPECT_LT(worstVolume, 0.02);
+}
+
 // The wobbling drop's l = 2 oscillation, run for `duration` seconds: the zero crossings of its elongation
 // (its second moment along y less that across, m^2), the times and sizes of its extremes, and the
 // least-squares decay rate of the extremes (1/s).

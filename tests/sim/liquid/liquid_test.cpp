@@ -195,6 +195,72 @@ TEST(Liquid, BadInputNamesTheFileAndField) {
     "bodies": [{"type": "box", "position": [0.2, 0.2, 0.2], "half_extents": [0.15, 0.15, 0.15]}],
     "emitters": [{"type": "liquid_ball", "center": [0.2, 0.2, 0.2], "radius": 0.1}]})",
       "emitters[0].radius");
+  // A dynamic body: a liquid's bodies are static or kinematic.
+  expectInputError(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1,
+    "liquid.spacing": 0.05, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.4, 0.4]},
+    "bodies": [{"type": "sphere", "position": [0.2, 0.3, 0.2], "radius": 0.05, "motion": "dynamic",
+      "density": 500}],
+    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.2, 0.4]}]})",
+      "bodies[0].motion");
+}
+
+// A kinematic body faster than the liquid's flow caps the step at time.cfl cells of its travel, and sweeps
+// the particles aside without one ending inside it.
+TEST(Liquid, FastKinematicBodyCapsTheStepAndLeavesNoParticleInside) {
+  World w;
+  w.load(parse(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1.2,
+    "liquid.spacing": 0.02, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.2, 0.2],
+    "time.dt": 0.01, "time.cfl": 1.0, "walls.panel_spacing": 0.02},
+    "bodies": [{"type": "sphere", "name": "ball", "position": [0.08, 0.08, 0.1], "radius": 0.04,
+      "motion": "kinematic", "velocity": [5, 0, 0]}],
+    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.12, 0.2]}]})"));
+  const double particleVolume = [&] {
+    double v = 0.0;
+    for (float x : w.vortons().volume) v += x;
+    return v;
+  }();
+  int inside = 0;
+  for (int n = 0; n < 10; ++n) {
+    w.step();
+    EXPECT_LE(w.stats().dt, 1.0 * 0.02 / 5.0 * (1.0 + 1e-6));
+    const glm::vec3 c = w.bodies().bodies()[0].position;
+    for (const glm::vec3& p : w.vortons().position)
+      if (glm::length(p - c) < 0.04f) ++inside;
+  }
+  double v = 0.0;
+  for (float x : w.vortons().volume) v += x;
+  std::printf("fast ball: dt %.5f s, ball at x = %.3f m, %d particles inside, max speed %.2f m/s\n",
+              w.stats().dt, w.bodies().bodies()[0].position.x, inside, maxSpeed(w));
+  EXPECT_EQ(inside, 0);
+  EXPECT_DOUBLE_EQ(v, particleVolume);
+  EXPECT_GT(w.bodies().bodies()[0].position.x, 0.08f + 0.05f);
+}
+
+// A static body placed elsewhere between steps (the demo's drag) moves the liquid's solids with it: the
+// particles it lands on are pushed out at the next step.
+TEST(Liquid, PlacedBodyMovesTheLiquidsSolids) {
+  World w;
+  w.load(parse(R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1.2,
+    "liquid.spacing": 0.02, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.2, 0.2],
+    "time.dt": 0.01, "walls.panel_spacing": 0.02},
+    "bodies": [{"type": "sphere", "name": "ball", "position": [0.1, 0.08, 0.1], "radius": 0.04}],
+    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.14, 0.2]}]})"));
+  w.step();
+  const glm::vec3 moved(0.26f, 0.08f, 0.1f);
+  auto inside = [&] {
+    int n = 0;
+    for (const glm::vec3& p : w.vortons().position)
+      if (glm::length(p - moved) < 0.035f) ++n;
+    return n;
+  };
+  const int before = inside();
+  w.placeBody(0, moved, glm::vec3(0.0f));
+  w.step();
+  std::printf("placed ball: %d particles inside its new place before the step, %d after\n", before, inside());
+  EXPECT_GT(before, 100);
+  EXPECT_EQ(inside(), 0);
 }
 
 }  // namespace
