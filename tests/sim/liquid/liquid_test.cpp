@@ -242,7 +242,8 @@ TEST(Liquid, FastKinematicBodyCapsTheStepAndLeavesNoParticleInside) {
 // particles it lands on are pushed out at the next step.
 TEST(Liquid, PlacedBodyMovesTheLiquidsSolids) {
   World w;
-  w.load(parse(R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1.2,
+  w.load(parse(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1.2,
     "liquid.spacing": 0.02, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.2, 0.2],
     "time.dt": 0.01, "walls.panel_spacing": 0.02},
     "bodies": [{"type": "sphere", "name": "ball", "position": [0.1, 0.08, 0.1], "radius": 0.04}],
