@@ -1085,19 +1085,22 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
     particlesToGrid(x, u, apic ? std::span<const glm::mat3>(affine) : std::span<const glm::mat3>());
   }
   {
-    auto pressureScope = profiler.scope("pressure");
-    for (int a = 0; a < 3; ++a) {
-      const float g = s.gravity[a] * dt;
-      vel_[a] = old_[a];
-      for (float& v : vel_[a]) v += g;
+    {
+      auto pressureScope = profiler.scope("pressure");
+      for (int a = 0; a < 3; ++a) {
+        const float g = s.gravity[a] * dt;
+        vel_[a] = old_[a];
+        for (float& v : vel_[a]) v += g;
+      }
+      classify(surface, x, vol);
     }
-    classify(surface, x, vol);
-    if (s.viscosity > 0.0f) {
+    if (s.viscosity > 0.0f) {  // its own profiler row, not inside the pressure's
       auto viscosityScope = profiler.scope("viscosity");
       const ViscositySolver::Result r =
           viscositySolver_.solve(domain_, phi_, cellOpen_, open_, vel_, s.viscosity * dt, 1e-4, 500);
       stats.viscosityIterations = r.iterations;
     }
+    auto pressureScope = profiler.scope("pressure");
     curvature(s);
     stats.maxCurvature = 0.0f;
     for (std::size_t c = 0; c < phi_.size(); ++c)

@@ -130,38 +130,46 @@ BENCHMARK(BM_ThermalScalars)
 // A liquid's step (liquid.model = flip) on a dam break in a cubic 1 m tank of N^3 cells (h = 1 / N): a
 // column a quarter of the tank wide and half its height across its full depth, so an eighth of the cells
 // hold liquid at 8 particles each (N^3 particles).
-//   bench_world --benchmark_filter=Liquid   (args: cells per axis, threads)
-// The stage counters split the step: the liquid's own stages (transfer, pressure, advect, relax) and the
-// rest (splat, identify, eikonal, diagnostics, health).
+//   bench_world --benchmark_filter=Liquid   (args: cells per axis, threads, viscosity)
+// viscosity 0 is inviscid, 1 water's (1e-6 m^2/s), 2 a honey's (1e-2 m^2/s; nu dt / h^2 about 0.4 at 64^3).
+// The stage counters split the step: the liquid's own stages (transfer, pressure, viscosity, advect, relax)
+// and the rest (splat, identify, eikonal, diagnostics, health).
 void BM_LiquidDamBreak(benchmark::State& state) {
   eddy::parallel::setThreadCount(int(state.range(1)));
   char h[32];
   std::snprintf(h, sizeof h, "%.17g", 1.0 / double(state.range(0)));
+  const char* viscosity = state.range(2) == 0 ? "0" : state.range(2) == 1 ? "1e-6" : "1e-2";
   eddy::World w;
   w.setBudget({std::size_t(8) << 20, std::size_t(1) << 20});
   w.load(eddy::parseScene(R"({"version": 1, "parameters": {"liquid.model": "flip", "liquid.spacing": )" +
                               std::string(h) +
                               R"(, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [1, 1, 1],
-      "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0},
+      "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0, "liquid.viscosity": )" +
+                              std::string(viscosity) + R"(},
     "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.25, 0.5, 1]}]})",
                           "bench-dam-break.json"));
   for (int n = 0; n < 3; ++n) w.step();  // the column starts to fall before timing
   w.profiler().clear();
   for (auto _ : state) w.step();
   state.counters["particles"] = double(w.vortons().size());
+  state.counters["viscosity_iterations"] = double(w.stats().liquid.viscosityIterations);
   double liquid = 0.0, rest = 0.0;
   for (const auto& s : w.profiler().summary()) {
     state.counters[s.name + "_ms"] = s.meanMs;
-    const bool own = s.name == "transfer" || s.name == "pressure" || s.name == "advect" || s.name == "relax";
+    const bool own = s.name == "transfer" || s.name == "pressure" || s.name == "viscosity" ||
+                     s.name == "advect" || s.name == "relax";
     (own ? liquid : rest) += s.meanMs;
   }
   state.counters["liquid_over_rest"] = rest > 0.0 ? liquid / rest : 0.0;
   eddy::parallel::setThreadCount(0);
 }
 BENCHMARK(BM_LiquidDamBreak)
-    ->ArgNames({"cells", "threads"})
-    ->Args({64, 2})
-    ->Args({96, 2})
-    ->Args({128, 2})
+    ->ArgNames({"cells", "threads", "viscosity"})
+    ->Args({64, 2, 0})
+    ->Args({96, 2, 0})
+    ->Args({128, 2, 0})
+    ->Args({64, 2, 1})
+    ->Args({64, 2, 2})
+    ->Args({128, 2, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(5);
