@@ -1096,6 +1096,7 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
     }
     if (s.viscosity > 0.0f) {  // its own profiler row, not inside the pressure's
       auto viscosityScope = profiler.scope("viscosity");
+      viscositySolver_.setNoSlip(s.noSlip);
       const ViscositySolver::Result r =
           viscositySolver_.solve(domain_, phi_, cellOpen_, open_, vel_, s.viscosity * dt, 1e-4, 500);
       stats.viscosityIterations = r.iterations;

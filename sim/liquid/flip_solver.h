@@ -61,6 +61,8 @@ struct FlipSettings {
   // Kinematic viscosity nu (m^2/s), one implicit step of the viscous stress before the projection
   // (viscosity.h); 0 = inviscid.
   float viscosity = 0.0f;
+  // With a viscosity, the box's walls hold the tangential velocity at zero (no slip) instead of free slip.
+  bool noSlip = false;
   // The affine particle-in-cell transfer (APIC; Jiang et al. 2015) in place of the FLIP/PIC blend: each
   // particle carries its velocity's gradient C, gives the grid u_p + C (x_f - x_p), and takes back the
   // interpolated velocity and its gradient. Rotation and shear survive the round trip (PIC damps them) and

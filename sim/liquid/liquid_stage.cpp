@@ -20,6 +20,10 @@ const Choices<bool>& models() {
   static const Choices<bool> table("liquid.model", {{"none", false}, {"flip", true}});
   return table;
 }
+const Choices<bool>& wallConditions() {
+  static const Choices<bool> table("liquid.walls", {{"slip", false}, {"no_slip", true}});
+  return table;
+}
 // Cells a liquid domain may have (each costs about 120 bytes of solver state).
 constexpr double kMaxLiquidCells = 64.0 * 1024 * 1024;
 }  // namespace
@@ -63,8 +67,12 @@ const ParameterBindings<LiquidSettings>& LiquidStage::bindings() {
                 "liquid's volume; 0 = off).")
           .real("liquid.viscosity", &S::viscosity, 0.0, 1.0, "m^2/s",
                 "Kinematic viscosity of the liquid, solved implicitly (stable at any value) with a "
-                "stress-free surface and free-slip walls: water 1e-6, olive oil 1e-4, honey about 1e-2; "
-                "0 = inviscid.");
+                "stress-free surface (walls: liquid.walls): water 1e-6, olive oil 1e-4, honey about 1e-2; "
+                "0 = inviscid.")
+          .choice("liquid.walls", &S::noSlip, wallConditions(),
+                  "With liquid.viscosity > 0, the tangential condition on the box's walls: slip (free slip: "
+                  "they hold no stress) or no_slip (the liquid sticks: a viscous liquid creeps along them). "
+                  "Bodies' walls are free-slip.");
   return b;
 }
 
@@ -119,6 +127,7 @@ void LiquidStage::configure(const ParameterSet& p) {
   flip_.densityRelaxation = settings_.densityRelaxation;
   flip_.affine = settings_.affine;
   flip_.viscosity = settings_.viscosity;
+  flip_.noSlip = settings_.noSlip;
   const VorticitySettings fluid = VorticitySource::bindings().read(p);
   motion_.gravity = fluid.gravity;
   motion_.ambientDensity = fluid.ambientDensity;

@@ -37,6 +37,7 @@ struct LiquidSettings {
   float densityRelaxation = 1.0f;
   bool affine = false;  // liquid.transfer = apic
   float viscosity = 0.0f;
+  bool noSlip = false;  // liquid.walls = no_slip
 };
 
 class LiquidStage final : public Stage {

@@ -106,10 +106,18 @@ void ViscositySolver::apply(const std::vector<float> (&x)[3], std::vector<float>
         [&](std::size_t lo, std::size_t hi) {
           for (std::size_t i = lo; i < hi; ++i) {
             const int* p = edges_[e][i].p;
-            const std::size_t fa = D.face(a, p), fb = D.face(b, p);
-            const float dab =
-                (x[a][fa] - x[a][fa - D.faceStride(a, b)]) + (x[b][fb] - x[b][fb - D.faceStride(b, a)]);
-            strainEdge_[e][D.corner(p)] = edgeWeight_[e][i] * 0.5f * dab * inv;
+            // The two faces of axis a either side of the edge along b, and of axis b along a. On a
+            // no-slip wall the missing one is the wall's mirror image of the other (-u: zero at the wall).
+            auto difference = [&](int c, int across) {
+              const std::vector<float>& v = x[c];
+              if (p[across] == 0) return 2.0f * v[D.face(c, p)];
+              int lower[3] = {p[0], p[1], p[2]};
+              --lower[across];
+              if (p[across] == D.n[across]) return -2.0f * v[D.face(c, lower)];
+              return v[D.face(c, p)] - v[D.face(c, lower)];
+            };
+            strainEdge_[e][D.corner(p)] =
+                edgeWeight_[e][i] * 0.5f * (difference(a, b) + difference(b, a)) * inv;
           }
         },
         kGrain);
@@ -131,7 +139,9 @@ void ViscositySolver::apply(const std::vector<float> (&x)[3], std::vector<float>
             for (int b = 0; b < 3; ++b) {
               if (b == a) continue;
               const std::vector<float>& s = strainEdge_[3 - a - b];
-              div += s[corner + D.cornerStride(b)] - s[corner];
+              // An edge on a no-slip wall holds this face twice (itself and its mirror image).
+              const float below = p[b] == 0 ? 2.0f : 1.0f, above = p[b] + 1 == D.n[b] ? 2.0f : 1.0f;
+              div += above * s[corner + D.cornerStride(b)] - below * s[corner];
             }
             const std::size_t k = offset + i;
             y[k] = (massTerm ? mass_[k] * x[a][D.face(a, p)] : 0.0f) - nuDt * 2.0f * inv * div;
@@ -169,30 +179,36 @@ ViscositySolver::Result ViscositySolver::solve(const LiquidDomain& d, std::span<
       cellWeight_[i] = liquidFraction(phi[c], h) * cellOpen[c];
     }
   }
-  // Weighted edges, interior ones only: those on the box's faces carry no stress (free-slip walls). An
-  // edge's weight is the liquid fraction at its mean distance over its four cells, times their least open
-  // part.
+  // Weighted edges. An edge's weight is the liquid fraction at its mean distance over its four cells, times
+  // their least open part. Free-slip walls: only interior edges (those on the box's faces carry no stress).
+  // No-slip walls: those on the box's faces too, over the cells they have, and at half weight per wall they
+  // lie on (half their control volume is in the box).
   for (int e = 0; e < 3; ++e) {
     const int a = (e + 1) % 3, b = (e + 2) % 3;
+    const int inset = noSlip_ ? 0 : 1;
     int lo[3], hi[3];
     lo[e] = 0;
     hi[e] = D.n[e];
-    lo[a] = 1;
-    hi[a] = D.n[a];
-    lo[b] = 1;
-    hi[b] = D.n[b];
+    lo[a] = inset;
+    hi[a] = D.n[a] + 1 - inset;
+    lo[b] = inset;
+    hi[b] = D.n[b] + 1 - inset;
     auto weight = [&](const int p[3]) {
       float sum = 0.0f, openMin = 1.0f;
+      int count = 0;
       for (int da = 0; da < 2; ++da)
         for (int db = 0; db < 2; ++db) {
           int q[3] = {p[0], p[1], p[2]};
           q[a] -= da;
           q[b] -= db;
+          if (q[a] < 0 || q[a] >= D.n[a] || q[b] < 0 || q[b] >= D.n[b]) continue;
           const std::size_t c = D.cell(q);
           sum += phi[c];
           openMin = std::min(openMin, cellOpen[c]);
+          ++count;
         }
-      return liquidFraction(0.25f * sum, h) * openMin;
+      const float walls = float((p[a] == 0 || p[a] == D.n[a]) + (p[b] == 0 || p[b] == D.n[b]));
+      return liquidFraction(sum / float(count), h) * openMin * std::pow(0.5f, walls);
     };
     collect(
         lo, hi, [&](const int p[3]) { return weight(p) > 0.0f; }, edges_[e]);
@@ -243,13 +259,14 @@ ViscositySolver::Result ViscositySolver::solve(const LiquidDomain& d, std::span<
         const std::size_t c1 = D.cell(p), c0 = c1 - cellStride, f = D.face(a, p), corner = D.corner(p);
         const std::size_t k = faceOffset_[a] + i;
         mass_[k] = std::max(liquidFraction(0.5f * (phi[c0] + phi[c1]), h) * open[a][f], kMassFloor);
-        // The diagonal of K: 2 / h^2 per weighted cell, 1 / h^2 per weighted edge (the weights sit in the
-        // strain arrays for now).
+        // The diagonal of K: 2 / h^2 per weighted cell, 1 / h^2 per weighted edge, 4 / h^2 per edge on a
+        // no-slip wall, which holds the face and its mirror (the weights sit in the strain arrays for now).
         float w = 2.0f * (strainCell_[0][c0] + strainCell_[0][c1]);
         for (int b = 0; b < 3; ++b) {
           if (b == a) continue;
           const std::vector<float>& s = strainEdge_[3 - a - b];
-          w += s[corner] + s[corner + D.cornerStride(b)];
+          const float below = p[b] == 0 ? 4.0f : 1.0f, above = p[b] + 1 == D.n[b] ? 4.0f : 1.0f;
+          w += below * s[corner] + above * s[corner + D.cornerStride(b)];
         }
         diag_[k] = mass_[k] + nuDt * w / (h * h);
       }

@@ -8,9 +8,10 @@
 // terms at the cell edges), each term weighted by the liquid fraction of its control volume. Integrating
 // the strain over the liquid alone is what gives the free surface its traction-free condition without a
 // boundary term, and why an irrotational wave, whose Laplacian is zero, still loses the energy 2 mu int D:D
-// (Lamb's damping). Walls carry no stress (free slip, like the pressure's walls). The system is symmetric
-// positive definite; it is solved by Jacobi-preconditioned conjugate gradients, matrix-free, so it is stable
-// at any viscosity and step.
+// (Lamb's damping). The box's walls are free-slip (no stress) or no-slip (setNoSlip: the tangential
+// velocity is zero there, through the wall's mirror image); bodies' walls are free-slip. The system is
+// symmetric positive definite; it is solved by Jacobi-preconditioned conjugate gradients, matrix-free, so it
+// is stable at any viscosity and step.
 #pragma once
 
 #include <span>
@@ -35,6 +36,9 @@ class ViscositySolver {
                const std::vector<float> (&open)[3], std::vector<float> (&vel)[3], float nuDt,
                double tolerance, int maxIterations);
 
+  // The box's walls hold the liquid's tangential velocity at zero (the default is free slip).
+  void setNoSlip(bool noSlip) { noSlip_ = noSlip; }
+
  private:
   struct Point {
     int p[3];
@@ -50,6 +54,7 @@ class ViscositySolver {
   double reduce(F&& f) const;
 
   const LiquidDomain* d_ = nullptr;
+  bool noSlip_ = false;
   std::vector<Point> cells_, edges_[3], faces_[3];  // weighted cells, edges along each axis, active faces
   std::vector<float> cellWeight_, edgeWeight_[3];   // per entry of cells_, edges_
   std::size_t faceOffset_[4] = {0, 0, 0, 0};  // faces_[a] is entries faceOffset_[a].. of the vectors below

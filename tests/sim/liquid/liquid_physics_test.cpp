@@ -1,5 +1,6 @@
 // The free-surface liquid's long runs (the physics label): Martin & Moyce's dam break, its volume over 10 s,
-// Rayleigh's drop oscillation with Lamb's viscous damping and the Young-Laplace rest of a drop.
+// Rayleigh's drop oscillation with Lamb's viscous damping, Huppert's viscous gravity current, a ball
+// plunged into water, and the Young-Laplace rest of a drop.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -81,6 +82,44 @@ TEST(Liquid, DamBreakKeepsItsVolume) {
               w.stats().time, static_cast<long long>(w.stats().step), 100 * net, 100 * worst);
   EXPECT_LE(std::abs(net), 0.01);
   EXPECT_LE(worst, 0.04);
+}
+
+// A ball of viscous liquid released just above a no-slip floor spreads as Huppert's (1982) axisymmetric
+// viscous gravity current: once the spreading is slow (lubrication flow), its front is at
+// r_N = 0.894 (g q^3 / (3 nu))^(1/8) t^(1/8) for a volume q. The front is the 99.5th percentile of the
+// particles' distance from the axis; it is checked within 6% for 0.5 s <= t <= 3 s, and its growth exponent
+// against 1/8.
+TEST(Liquid, ViscousDropSpreadsAsHuppertsGravityCurrent) {
+  const double R = 0.06, nu = 5e-3, g = 9.81;
+  World w;
+  w.load(parse(R"({"version": 1, "name": "huppert", "parameters": {"liquid.model": "flip",
+    "liquid.density": 1400, "liquid.viscosity": 0.005, "liquid.walls": "no_slip", "liquid.spacing": 0.01,
+    "liquid.domain_min": [-0.2, 0, -0.2], "liquid.domain_max": [0.2, 0.2, 0.2], "fluid.ambient_density": 1.2,
+    "time.dt": 0.01, "time.cfl": 1.0},
+    "emitters": [{"type": "liquid_ball", "center": [0, 0.07, 0], "radius": 0.06}]})"));
+  const double q = 4.0 / 3.0 * std::numbers::pi * R * R * R;
+  const double scale = 0.894 * std::pow(g * q * q * q / (3.0 * nu), 0.125);
+  std::vector<double> times, fronts;
+  double next = 0.5, worst = 0.0;
+  std::printf("viscous drop against Huppert:");
+  while (w.stats().time < 3.0) {
+    w.step();
+    if (w.stats().time < next) continue;
+    next += 0.5;
+    std::vector<float> r;
+    for (const glm::vec3& p : w.vortons().position) r.push_back(std::hypot(p.x, p.z));
+    std::sort(r.begin(), r.end());
+    const double t = w.stats().time, front = r[std::size_t(0.995 * double(r.size() - 1))];
+    const double huppert = scale * std::pow(t, 0.125);
+    worst = std::max(worst, std::abs(front / huppert - 1.0));
+    times.push_back(t);
+    fronts.push_back(front);
+    std::printf(" t %.2f: %.4f m (%+.1f%%)", t, front, 100 * (front / huppert - 1));
+  }
+  const double exponent = std::log(fronts.back() / fronts.front()) / std::log(times.back() / times.front());
+  std::printf("; growth exponent %.3f (1/8)\n", exponent);
+  EXPECT_LT(worst, 0.06);
+  EXPECT_NEAR(exponent, 0.125, 0.03);
 }
 
 // A kinematic ball plunged into still water and held there: the water it displaces raises the level by

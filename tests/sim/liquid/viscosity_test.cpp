@@ -74,6 +74,42 @@ TEST(Viscosity, CellularFlowDecaysAtTheDiscreteOperatorsRate) {
   for (float w : f.vel[2]) EXPECT_LT(std::abs(w), 1e-6f);
 }
 
+// No-slip walls: a box full of liquid moving along x at U, one backward-Euler step. Away from the x and z
+// walls the step is the 1D problem (1 - nu dt d^2/dy^2) u = U with u = 0 on the floor and the ceiling, which
+// the staggered grid's mirror images make (1 + 3 lambda) u_0 - lambda u_1 = U at the walls and
+// (1 + 2 lambda) u_j - lambda (u_{j-1} + u_{j+1}) = U inside, lambda = nu dt / h^2: solved here directly.
+TEST(Viscosity, NoSlipWallsGiveTheMirroredOneDimensionalProfile) {
+  const int n = 16;
+  const float h = 0.01f, lambda = 0.1f;
+  Faces f(n, h);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 1; i < n; ++i) f.vel[0][f.face(0, i, j, k)] = 1.0f;
+  ViscositySolver solver;
+  solver.setNoSlip(true);
+  const ViscositySolver::Result r =
+      solver.solve(f.d, f.phi, f.cellOpen, f.open, f.vel, lambda * h * h, 1e-7, 500);
+  // Thomas's algorithm for the tridiagonal 1D system.
+  std::vector<double> diag(n, 1.0 + 2.0 * lambda), rhs(n, 1.0), u(n);
+  diag[0] = diag[n - 1] = 1.0 + 3.0 * lambda;
+  for (int j = 1; j < n; ++j) {
+    const double m = -lambda / diag[j - 1];
+    diag[j] -= m * -lambda;
+    rhs[j] -= m * rhs[j - 1];
+  }
+  u[n - 1] = rhs[n - 1] / diag[n - 1];
+  for (int j = n - 2; j >= 0; --j) u[j] = (rhs[j] + lambda * u[j + 1]) / diag[j];
+  double worst = 0.0;
+  for (int j = 0; j < n; ++j) worst = std::max(worst, std::abs(f.vel[0][f.face(0, n / 2, j, n / 2)] - u[j]));
+  std::printf(
+      "no-slip: u next to the floor %.5f (1D %.5f), mid-depth %.5f (1D %.5f), worst error %.2e, %d "
+      "iterations\n",
+      f.vel[0][f.face(0, n / 2, 0, n / 2)], u[0], f.vel[0][f.face(0, n / 2, n / 2, n / 2)], u[n / 2], worst,
+      r.iterations);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(u[0], 0.9);  // the wall holds the first layer back
+}
+
 // A ball of liquid in rigid rotation about z, with air (a void) around it: the strain is zero, so the
 // viscous step changes nothing, at any viscosity, at the free surface too.
 TEST(Viscosity, RigidRotationOfADropIsUnchanged) {
