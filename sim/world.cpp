@@ -138,15 +138,6 @@ void World::load(const SceneFile& scene, std::uint64_t seed, std::span<const std
       }
       return u;
     };
-    for (std::size_t i = 0; i < bodies_.bodies().size(); ++i) {
-      if (bodies_.bodies()[i].motion == BodyMotion::Dynamic) {
-        throw InputError(
-            describe(scene.path, "bodies[" + std::to_string(i) + "].motion",
-                     "body '" + bodies_.bodies()[i].name +
-                         "' is dynamic: a liquid's bodies (liquid.model = flip) are static or kinematic"),
-            {"liquid.model"});
-      }
-    }
     liquid_->configure(params_);
     liquid_->setSolids(domain, solid, solidVelocity, &bodies_);
     LiquidEmission emission;
@@ -236,6 +227,7 @@ void World::reset() {
   state_.tracers = initialTracers_;
   bodies_.setStates(initialBodies_);
   bodyViews_ = bodies_.views();
+  if (liquidMode_) liquid_->moveSolids();
   setVortons(initial_, initialVelocity_);
 }
 

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/error.h"
+#include "sim/liquid/liquid_stage.h"
 #include "sim/stages/health_stage.h"
 #include "sim/world.h"
 
@@ -183,6 +184,7 @@ void World::readState(ArchiveReader& in) {
   }
   bodies_.setStates(bodies);
   bodyViews_ = bodies_.views();
+  if (liquidMode_) liquid_->moveSolids();  // the liquid's solids where the bodies are now
   ops_.readState(in);
   // The derived state is rebuilt from the particles (the rebuild leaves the clock alone), then the health
   // stage's running state is read back.

@@ -562,6 +562,7 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     Body& b = bodies_[i];
     if (b.motion == BodyMotion::Static) continue;
+    if (b.motion == BodyMotion::Dynamic ? !s.moveDynamic : !s.moveKinematic) continue;
     if (b.motion != BodyMotion::Dynamic && !b.keyframes.empty()) {
       b.followKeyframes(t);
       continue;
@@ -580,12 +581,23 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
     // step stable; the last term is the flow's push (Du/Dt from the samples, so explicit).
     const float m = float(b.mass());
     glm::vec3 torque(0.0f);
-    const glm::mat3 added = addedMass(i, s.ambientDensity);
-    const glm::mat3 displaced(float(s.ambientDensity * b.geometry.volume()));
-    const glm::vec3 force =
-        m * s.gravity + buoyancy(i, s, density, &torque, c) + (displaced + added) * flowAcceleration(i, vc);
-    glm::mat3 translational = glm::mat3(m) + added;
-    if (s.drag && s.ambientDensity > 0.0) {
+    glm::vec3 force(0.0f);
+    glm::mat3 translational(m);
+    double inertiaScale = 1.0;
+    if (s.loads) {
+      const BodyLoad& load = (*s.loads)[i];
+      force = m * s.gravity + load.force;
+      torque = load.torque;
+      translational = glm::mat3(m + load.extraMass);
+      inertiaScale = 1.0 + double(load.extraMass) / double(m);
+    } else {
+      const glm::mat3 added = addedMass(i, s.ambientDensity);
+      const glm::mat3 displaced(float(s.ambientDensity * b.geometry.volume()));
+      force =
+          m * s.gravity + buoyancy(i, s, density, &torque, c) + (displaced + added) * flowAcceleration(i, vc);
+      translational += added;
+    }
+    if (!s.loads && s.drag && s.ambientDensity > 0.0) {
       // F = -k (V - u) with k = rho0 C_D A |V - u| / 2 of the equivalent sphere, at this step's |V - u|;
       // implicit in V: (M + k dt) V' = M V + dt (F + k u).
       const double diameter = std::cbrt(6.0 * b.geometry.volume() / 3.14159265358979323846);
@@ -603,7 +615,7 @@ void BodySystem::advance(double dt, const BodyMotionSettings& s, const UniformGr
     // dL/dt = torque for L = I w (world frame); w follows from L and the turned inertia tensor. The turn is
     // the midpoint rule's (by the spin at the half-turned orientation), second order in h.
     // In double: the stored float spin is then the step's only rounding of L.
-    const glm::dmat3 bodyInertia = b.density * massProperties_[i].inertia;
+    const glm::dmat3 bodyInertia = inertiaScale * b.density * massProperties_[i].inertia;
     const auto worldInertia = [&](const glm::quat& q) {
       const glm::dmat3 r(glm::mat3_cast(q));
       return r * bodyInertia * glm::transpose(r);

@@ -75,6 +75,17 @@ struct BodyBoundary {
   void fit(std::span<const double> b, std::span<double> q) const;
 };
 
+// A force on a dynamic body from a fluid that the body system does not model itself (a liquid's pressure
+// integrated over the body's surface), and the extra inertia that keeps an explicit coupling to it stable.
+struct BodyLoad {
+  glm::vec3 force{0.0f};   // N
+  glm::vec3 torque{0.0f};  // N m, about the body's centroid
+  // kg: added to the body's mass (and its inertia scaled alike) on the left-hand side. An explicit force
+  // lags the fluid's own added-mass reaction by a step, which is unstable for a body lighter than the
+  // fluid it moves unless the step treats at least that much inertia as the body's.
+  float extraMass = 0.0f;
+};
+
 struct BodyMotionSettings {
   glm::vec3 gravity{0.0f, -9.81f, 0.0f};
   double ambientDensity = 1000.0;
@@ -83,6 +94,10 @@ struct BodyMotionSettings {
   // kinematic viscosity (m^2/s).
   bool drag = false;
   double dragViscosity = 1e-6;
+  // Which bodies a call to advance moves, and, when `loads` is set (one per body), the dynamic bodies' fluid
+  // force in place of buoyancy, the flow's push and drag.
+  bool moveKinematic = true, moveDynamic = true;
+  const std::vector<BodyLoad>* loads = nullptr;
 };
 
 // The standard drag curve of a sphere (Schiller & Naumann 1933, as in Clift, Grace & Weber 1978):

@@ -1111,6 +1111,7 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
                                   ? double(s.volumeRate) * (targetVolume - volume) / targetVolume
                                   : 0.0;
     project(dt, s, divergence, stats);
+    computeLoads(dt, s);
     for (int a = 0; a < 3; ++a) extrapolate(a, vel_[a], valid_[a], kExtrapolationLayers);
     constrainToSolids();
     // FLIP's change on a closed face is not the liquid's: the face holds the wall's constraint, not a
@@ -1174,6 +1175,47 @@ FlipStats FlipSolver::step(std::span<glm::vec3> x, std::span<glm::vec3> u, std::
   stats.maxSpeed = std::sqrt(maxSpeed);
   stats.kineticEnergy = energy;
   return stats;
+}
+
+void FlipSolver::keepOutOfSolids(std::span<glm::vec3> x, std::span<glm::vec3> u) const {
+  parallel::forEach(
+      0, x.size(), [&](std::size_t p) { x[p] = keepOut(x[p], u[p]); }, 1024);
+}
+
+void FlipSolver::setLoadOwner(std::function<int(const glm::vec3&)> owner, int count) {
+  loadOwner_ = count > 0 ? std::move(owner) : std::function<int(const glm::vec3&)>{};
+  loads_.assign(std::size_t(std::max(count, 0)), SolidLoad{});
+}
+
+void FlipSolver::computeLoads(float dt, const FlipSettings& s) {
+  for (SolidLoad& l : loads_) l = SolidLoad{};
+  if (!loadOwner_ || !hasBodies_) return;
+  const LiquidDomain& d = domain_;
+  const double toPressure = double(s.density) * d.h / dt, area = double(d.h) * d.h;
+  const int n[3] = {d.nx, d.ny, d.nz};
+  for (std::size_t c : cells_) {
+    if (!(solidCentre_[c] < 2.0f * d.h)) continue;
+    const int ijk[3] = {int(c % std::size_t(d.nx)), int((c / std::size_t(d.nx)) % std::size_t(d.ny)),
+                        int(c / (std::size_t(d.nx) * std::size_t(d.ny)))};
+    glm::dvec3 surface(0.0);  // the solid's area vector in the cell, out of the liquid
+    for (int a = 0; a < 3; ++a)
+      for (int side = 0; side < 2; ++side) {
+        int f[3] = {ijk[0], ijk[1], ijk[2]};
+        f[a] += side;
+        const std::size_t fx = std::size_t(d.nx + (a == 0)), fy = std::size_t(d.ny + (a == 1));
+        const std::size_t id = std::size_t(f[0]) + fx * (std::size_t(f[1]) + fy * std::size_t(f[2]));
+        // The box's own walls are not a body's: count them as open.
+        const double w = (f[a] == 0 || f[a] == n[a]) ? 1.0 : double(flux_[a][id]);
+        surface[a] -= w * area * (side == 1 ? 1.0 : -1.0);
+      }
+    if (glm::dot(surface, surface) == 0.0) continue;
+    const glm::vec3 x = d.cellCentre(ijk[0], ijk[1], ijk[2]);
+    const int owner = loadOwner_(x);
+    if (owner < 0 || std::size_t(owner) >= loads_.size()) continue;
+    const glm::dvec3 force = double(pressure_[c]) * toPressure * surface;
+    loads_[std::size_t(owner)].force += force;
+    loads_[std::size_t(owner)].moment += glm::cross(glm::dvec3(x), force);
+  }
 }
 
 double FlipSolver::stableStep(std::span<const glm::vec3> u, double cfl, const FlipSettings& s) const {

@@ -97,8 +97,20 @@ class FlipSolver {
   // with the void's density zero in their mean density).
   double stableStep(std::span<const glm::vec3> u, double cfl, const FlipSettings& s) const;
 
+  // The liquid's pressure on the bodies that `owner` picks (it maps a point to a body index, or -1 for the
+  // box and the solids not counted), from each step's projection: per body the force (N) and its moment
+  // about the world origin (N m). Each liquid cell's pressure acts on the solid surface inside it, whose
+  // area vector is minus the sum of the cell's open face areas (the divergence theorem on its liquid part).
+  struct SolidLoad {
+    glm::dvec3 force{0.0}, moment{0.0};
+  };
+  void setLoadOwner(std::function<int(const glm::vec3&)> owner, int count);
+  const std::vector<SolidLoad>& loads() const { return loads_; }
+
   // The solids' signed distance at x, trilinear from the corner samples (m).
   float solidDistance(const glm::vec3& x) const;
+  // Moves the particles out of the solids as advection does (after the solids moved between steps).
+  void keepOutOfSolids(std::span<glm::vec3> x, std::span<glm::vec3> u) const;
   // The bodies' alone (without the box's walls).
   float bodyDistance(const glm::vec3& x) const;
 
@@ -152,6 +164,9 @@ class FlipSolver {
   std::vector<float> cellOpen_;     // each cell's open part (fraction of its volume)
   bool hasBodies_ = false;          // the bodies' signed distance at the cell centres
   SolidVelocity solidVelocity_;     // empty: every solid at rest
+  std::function<int(const glm::vec3&)> loadOwner_;
+  std::vector<SolidLoad> loads_;
+  void computeLoads(float dt, const FlipSettings& s);
   std::vector<float> solidVel_[3];  // per face near a body: the solid's velocity component along the axis
   std::vector<float> snapshot_[3];  // vel_ before constrainToSolids
   std::vector<float> old_[3];       // as transferred from the particles (FLIP's reference)

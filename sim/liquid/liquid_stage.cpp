@@ -138,10 +138,34 @@ void LiquidStage::setSolids(const LiquidDomain& domain, std::function<float(cons
   domain_ = domain;
   solid_ = std::move(solid);
   scene_ = bodies;
-  const bool kinematic = bodies && std::any_of(bodies->bodies().begin(), bodies->bodies().end(),
-                                               [](const Body& b) { return b.motion != BodyMotion::Static; });
-  bodies_ = kinematic ? bodies : nullptr;
+  auto any = [&](BodyMotion m) {
+    return bodies && std::any_of(bodies->bodies().begin(), bodies->bodies().end(),
+                                 [m](const Body& b) { return b.motion == m; });
+  };
+  kinematic_ = any(BodyMotion::Kinematic);
+  dynamic_ = any(BodyMotion::Dynamic);
+  bodies_ = kinematic_ || dynamic_ ? bodies : nullptr;
   solidVelocity_ = std::move(velocity);
+  // The pressure's load is taken on each dynamic body, from the cells whose nearest solid within 2h it is.
+  if (dynamic_) {
+    const float reach = 2.0f * domain_.h;
+    solver_.setLoadOwner(
+        [bodies, reach](const glm::vec3& x) {
+          int best = -1;
+          float nearest = reach;
+          for (std::size_t i = 0; i < bodies->bodies().size(); ++i) {
+            const float d = bodies->bodies()[i].distance(x);
+            if (d < nearest) {
+              nearest = d;
+              best = int(i);
+            }
+          }
+          return best >= 0 && bodies->bodies()[std::size_t(best)].motion == BodyMotion::Dynamic ? best : -1;
+        },
+        int(bodies->bodies().size()));
+  } else {
+    solver_.setLoadOwner({}, 0);
+  }
   moveSolids();
 }
 
@@ -155,6 +179,51 @@ void LiquidStage::moveSolids() {
   solver_.setDomain(domain_, solid_, moving ? solidVelocity_ : FlipSolver::SolidVelocity{});
 }
 
+// The dynamic bodies after the step's projection: gravity and the liquid's pressure on them (the pressure
+// holds the buoyancy, so a body floats where its weight equals the displaced liquid's), explicit, with half
+// the displaced liquid's mass of extra inertia (a fully submerged sphere's added mass, at least a floating
+// body's) so that the one-step lag of the pressure's added-mass reaction stays stable for light bodies.
+// Then the box's walls: a body is kept inside by the point of the wall below its centroid (exact for a
+// sphere), losing its velocity into the wall.
+void LiquidStage::moveDynamicBodies(double dt, SimState& state) {
+  const std::vector<FlipSolver::SolidLoad>& loads = solver_.loads();
+  std::vector<Body>& bodies = bodies_->bodies();
+  const std::vector<glm::vec3> centroids = bodies_->flowPoints();
+  loads_.assign(bodies.size(), BodyLoad{});
+  for (std::size_t i = 0, k = 0; i < bodies.size(); ++i) {
+    if (bodies[i].motion != BodyMotion::Dynamic) continue;
+    const glm::dvec3 c(centroids[k++]);
+    loads_[i].force = glm::vec3(loads[i].force);
+    loads_[i].torque = glm::vec3(loads[i].moment - glm::cross(c, loads[i].force));
+    loads_[i].extraMass = float(0.5 * double(settings_.density) * bodies[i].geometry.volume());
+  }
+  BodyMotionSettings dynamic = motion_;
+  dynamic.moveKinematic = false;
+  dynamic.loads = &loads_;
+  bodies_->advance(dt, dynamic, state.density, state.stats.time + dt);
+  const glm::vec3 lo = domain_.min, hi = domain_.max();
+  const float gap = 0.25f * domain_.h;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    Body& b = bodies[i];
+    if (b.motion != BodyMotion::Dynamic) continue;
+    glm::vec3 position = b.position, velocity = b.velocity;
+    for (int a = 0; a < 3; ++a)
+      for (int side = 0; side < 2; ++side) {
+        glm::vec3 wall = position;
+        wall[a] = side == 0 ? lo[a] : hi[a];
+        const float depth = gap - b.distance(wall);  // how far the body reaches past the gap to the wall
+        if (depth <= 0.0f) continue;
+        position[a] += side == 0 ? depth : -depth;
+        if (side == 0 ? velocity[a] < 0.0f : velocity[a] > 0.0f) velocity[a] = 0.0f;
+      }
+    if (position != b.position || velocity != b.velocity)
+      bodies_->place(i, position, b.orientation, velocity);
+  }
+  moveSolids();
+  // The bodies moved after this step's advection: the particles they now cover go out at once.
+  solver_.keepOutOfSolids(state.vortons.position, state.velocity);
+}
+
 void LiquidStage::run(SimState& state, StepContext& context) {
   Vortons& v = state.vortons;
   state.velocity.resize(v.size(), glm::vec3(0.0f));
@@ -163,9 +232,13 @@ void LiquidStage::run(SimState& state, StepContext& context) {
     // A moving wall advances at most time.cfl cells a step, so it cannot pass particles.
     const double speed = bodies_->maxSurfaceSpeed();
     if (speed > 0.0) dt = std::min(dt, cfl_ * double(domain_.h) / speed);
-    auto scope = context.profiler.scope("bodies");
-    bodies_->advance(dt, motion_, state.density, state.stats.time + dt);
-    moveSolids();
+    if (kinematic_) {
+      auto scope = context.profiler.scope("bodies");
+      BodyMotionSettings kinematic = motion_;
+      kinematic.moveDynamic = false;
+      bodies_->advance(dt, kinematic, state.density, state.stats.time + dt);
+      moveSolids();
+    }
   }
   context.dt = dt;
   const double target = std::accumulate(v.volume.begin(), v.volume.end(), 0.0);
@@ -177,6 +250,10 @@ void LiquidStage::run(SimState& state, StepContext& context) {
   state.stats.liquid =
       solver_.step(v.position, state.velocity, state.gradient, v.volume, v.vorticity, state.sdf, target,
                    state.stats.liquidVolume, float(dt), flip_, context.profiler);
+  if (dynamic_) {
+    auto scope = context.profiler.scope("bodies");
+    moveDynamicBodies(dt, state);
+  }
   checkFinite(v.position, "liquid", state.stats.step + 1);
   checkFinite(state.velocity, "liquid", state.stats.step + 1);
   state.stats.step += 1;

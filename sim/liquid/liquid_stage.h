@@ -72,7 +72,10 @@ class LiquidStage final : public Stage {
   std::function<float(const glm::vec3&)> solid_;
   FlipSolver::SolidVelocity solidVelocity_;
   BodySystem* scene_ = nullptr;   // the scene's bodies (may be null)
-  BodySystem* bodies_ = nullptr;  // the same, non-null only when some body is kinematic
+  BodySystem* bodies_ = nullptr;  // the same, non-null only when some body moves
+  bool kinematic_ = false, dynamic_ = false;
+  std::vector<BodyLoad> loads_;
+  void moveDynamicBodies(double dt, SimState& state);
   BodyMotionSettings motion_;
 };
 

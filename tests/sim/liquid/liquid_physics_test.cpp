@@ -167,6 +167,59 @@ TEST(Liquid, PlungedBallRaisesTheLevelByItsVolume) {
   EXPECT_LT(worstVolume, 0.02);
 }
 
+// Dynamic balls in still water, moved by the liquid's pressure: one of half the water's density floats
+// half submerged (Archimedes: its centre at the level, where it bobs about it), one of twice the water's
+// sinks and rests on the floor; the level rises by the volume they displace.
+TEST(Liquid, BallsFloatAtArchimedesDepthOrSinkToTheFloor) {
+  const float R = 0.05f;
+  World w;
+  w.load(parse(R"({"version": 1, "name": "float", "parameters": {"liquid.model": "flip",
+    "liquid.spacing": 0.01, "liquid.domain_min": [-0.25, 0, -0.15], "liquid.domain_max": [0.25, 0.25, 0.15],
+    "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0, "walls.panel_spacing": 0.01},
+    "bodies": [{"type": "sphere", "name": "light", "radius": 0.05, "motion": "dynamic", "density": 500,
+                "position": [-0.12, 0.12, 0]},
+               {"type": "sphere", "name": "heavy", "radius": 0.05, "motion": "dynamic", "density": 2000,
+                "position": [0.12, 0.12, 0]}],
+    "emitters": [{"type": "liquid_box", "min": [-0.25, 0, -0.15], "max": [0.25, 0.12, 0.15]}]})"));
+  double offset = 0.0, level = 0.0;
+  int samples = 0;
+  std::size_t inside = 0;
+  while (w.stats().time < 1.6) {
+    w.step();
+    const std::vector<Body>& b = w.bodies().bodies();
+    for (const glm::vec3& p : w.vortons().position)
+      for (const Body& ball : b)
+        if (glm::length(p - ball.position) < R) ++inside;
+    if (w.stats().time < 0.5) continue;
+    // The level away from the balls: the mean of the columns at |z| > 2R.
+    const UniformGrid<float>& sdf = w.sdf();
+    const std::vector<float> heights = surfaceHeights(sdf);
+    double sum = 0.0;
+    int count = 0;
+    for (int k = 0, n = 0; k < sdf.nz(); ++k)
+      for (int i = 0; i < sdf.nx(); ++i, ++n)
+        if (std::abs(sdf.position(i, 0, k).z) > 2.0f * R && n < int(heights.size())) {
+          sum += heights[std::size_t(n)];
+          ++count;
+        }
+    const double here = sum / double(count);
+    level += here;
+    offset += (double(b[0].position.y) - here) / double(R);
+    ++samples;
+  }
+  offset /= double(samples);
+  level /= double(samples);
+  const Body& heavy = w.bodies().bodies()[1];
+  std::printf(
+      "floating ball: centre %+.3f R from the level (Archimedes: 0), level %.4f m; heavy ball at y = %.4f m "
+      "(resting: %.4f), speed %.4f m/s; %zu particle-steps inside a ball\n",
+      offset, level, heavy.position.y, R + 0.0025f, glm::length(heavy.velocity), inside);
+  EXPECT_NEAR(offset, 0.0, 0.2);
+  EXPECT_NEAR(heavy.position.y, R + 0.0025f, 0.002f);
+  EXPECT_LT(glm::length(heavy.velocity), 0.02f);
+  EXPECT_EQ(inside, 0u);
+}
+
 // The wobbling drop's l = 2 oscillation, run for `duration` seconds: the zero crossings of its elongation
 // (its second moment along y less that across, m^2), the times and sizes of its extremes, and the
 // least-squares decay rate of the extremes (1/s).

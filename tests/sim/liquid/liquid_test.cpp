@@ -145,6 +145,37 @@ void resumeBitwise(const std::string& transfer) {
   EXPECT_GT(maxSpeed(a), 0.1f);
 }
 
+// A dynamic ball in the liquid resumes bitwise too: its state is the body's, and the solids are sampled
+// again where the checkpoint puts it.
+TEST(Liquid, CheckpointWithAFloatingBallResumesBitwise) {
+  const SceneFile scene = parse(
+      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1.2,
+    "liquid.spacing": 0.02, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.3, 0.2],
+    "time.dt": 0.01, "walls.panel_spacing": 0.02},
+    "bodies": [{"type": "sphere", "name": "ball", "position": [0.2, 0.2, 0.1], "radius": 0.05,
+                "motion": "dynamic", "density": 500}],
+    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.12, 0.2]}]})");
+  World a;
+  a.load(scene);
+  for (int n = 0; n < 10; ++n) a.step();
+  ArchiveWriter out;
+  a.writeState(out);
+  World b;
+  b.load(scene);
+  ArchiveReader in(out.bytes(), "state.ckpt");
+  b.readState(in);
+  for (int n = 0; n < 10; ++n) {
+    a.step();
+    b.step();
+  }
+  EXPECT_EQ(a.bodies().bodies()[0].position, b.bodies().bodies()[0].position);
+  EXPECT_EQ(a.bodies().bodies()[0].velocity, b.bodies().bodies()[0].velocity);
+  ASSERT_EQ(a.vortons().size(), b.vortons().size());
+  for (std::size_t i = 0; i < a.vortons().size(); ++i)
+    ASSERT_EQ(a.vortons().position[i], b.vortons().position[i]) << i;
+  EXPECT_LT(a.bodies().bodies()[0].position.y, 0.2f);  // it fell into the water
+}
+
 TEST(Liquid, LiquidSceneHasItsOwnPipeline) {
   World w;
   w.load(parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02)));
@@ -195,14 +226,6 @@ TEST(Liquid, BadInputNamesTheFileAndField) {
     "bodies": [{"type": "box", "position": [0.2, 0.2, 0.2], "half_extents": [0.15, 0.15, 0.15]}],
     "emitters": [{"type": "liquid_ball", "center": [0.2, 0.2, 0.2], "radius": 0.1}]})",
       "emitters[0].radius");
-  // A dynamic body: a liquid's bodies are static or kinematic.
-  expectInputError(
-      R"({"version": 1, "name": "x", "parameters": {"liquid.model": "flip", "fluid.ambient_density": 1,
-    "liquid.spacing": 0.05, "liquid.domain_min": [0, 0, 0], "liquid.domain_max": [0.4, 0.4, 0.4]},
-    "bodies": [{"type": "sphere", "position": [0.2, 0.3, 0.2], "radius": 0.05, "motion": "dynamic",
-      "density": 500}],
-    "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.2, 0.4]}]})",
-      "bodies[0].motion");
 }
 
 // A kinematic body faster than the liquid's flow caps the step at time.cfl cells of its travel, and sweeps
