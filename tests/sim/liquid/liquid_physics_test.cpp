@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -174,13 +175,13 @@ TEST(Liquid, BallsFloatAtArchimedesDepthOrSinkToTheFloor) {
   const float R = 0.05f;
   World w;
   w.load(parse(R"({"version": 1, "name": "float", "parameters": {"liquid.model": "flip",
-    "liquid.spacing": 0.01, "liquid.domain_min": [-0.25, 0, -0.15], "liquid.domain_max": [0.25, 0.25, 0.15],
+    "liquid.spacing": 0.01, "liquid.domain_min": [-0.2, 0, -0.12], "liquid.domain_max": [0.2, 0.2, 0.12],
     "fluid.ambient_density": 1.2, "time.dt": 0.01, "time.cfl": 1.0, "walls.panel_spacing": 0.01},
     "bodies": [{"type": "sphere", "name": "light", "radius": 0.05, "motion": "dynamic", "density": 500,
-                "position": [-0.12, 0.12, 0]},
+                "position": [-0.1, 0.12, 0]},
                {"type": "sphere", "name": "heavy", "radius": 0.05, "motion": "dynamic", "density": 2000,
-                "position": [0.12, 0.12, 0]}],
-    "emitters": [{"type": "liquid_box", "min": [-0.25, 0, -0.15], "max": [0.25, 0.12, 0.15]}]})"));
+                "position": [0.1, 0.12, 0]}],
+    "emitters": [{"type": "liquid_box", "min": [-0.2, 0, -0.12], "max": [0.2, 0.12, 0.12]}]})"));
   double offset = 0.0, level = 0.0;
   int samples = 0;
   std::size_t inside = 0;
@@ -191,17 +192,28 @@ TEST(Liquid, BallsFloatAtArchimedesDepthOrSinkToTheFloor) {
       for (const Body& ball : b)
         if (glm::length(p - ball.position) < R) ++inside;
     if (w.stats().time < 0.5) continue;
-    // The level away from the balls: the mean of the columns at |z| > 2R.
+    // The level away from the balls: the mean of the columns more than 2R from both, each column's topmost
+    // crossing of the SDF.
     const UniformGrid<float>& sdf = w.sdf();
-    const std::vector<float> heights = surfaceHeights(sdf);
     double sum = 0.0;
     int count = 0;
-    for (int k = 0, n = 0; k < sdf.nz(); ++k)
-      for (int i = 0; i < sdf.nx(); ++i, ++n)
-        if (std::abs(sdf.position(i, 0, k).z) > 2.0f * R && n < int(heights.size())) {
-          sum += heights[std::size_t(n)];
-          ++count;
+    for (int k = 0; k < sdf.nz(); ++k)
+      for (int i = 0; i < sdf.nx(); ++i) {
+        const glm::vec3 x = sdf.position(i, 0, k);
+        bool far = true;
+        for (const Body& ball : b)
+          far = far &&
+                glm::length(glm::vec2(x.x, x.z) - glm::vec2(ball.position.x, ball.position.z)) > 2.0f * R;
+        if (!far) continue;
+        for (int j = sdf.ny() - 2; j >= 0; --j) {
+          const float lo = sdf.at(i, j, k), hi = sdf.at(i, j + 1, k);
+          if (lo < 0.0f && hi >= 0.0f) {
+            sum += sdf.position(i, j, k).y + sdf.spacing() * lo / (lo - hi);
+            ++count;
+            break;
+          }
         }
+      }
     const double here = sum / double(count);
     level += here;
     offset += (double(b[0].position.y) - here) / double(R);
