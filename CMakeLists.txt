@@ -14,6 +14,9 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 option(EDDY_NATIVE_V3 "Compile for x86-64-v3 (AVX2/FMA); off keeps the binaries portable" OFF)
 option(EDDY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EDDY_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# The long physics runs (tests/sim stability_tests, ctest label "physics"); the default sanitizer suite,
+# which leaves them out, does not build them either.
+option(EDDY_BUILD_PHYSICS_TESTS "Build the long physics runs (ctest label physics)" ON)
 set(EDDY_SANITIZE "" CACHE STRING "Sanitizers to enable: address,undefined or thread")
 # Sources compiled without EDDY_SANITIZE: the treecode's unrolled SIMD translations take about 6 minutes to
 # build with ASan + UBSan (20 s without), more than the rest of the sanitizer build together. Set it empty

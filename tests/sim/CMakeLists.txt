@@ -9,7 +9,9 @@ eddy_add_test(sim_tests SOURCES splat_test.cpp world_test.cpp emitters_test.cpp 
               liquid/viscosity_test.cpp
               LIBS eddy_sim)
 
-# Long physics runs (a minute or less each): labelled so a sanitizer build may leave them out.
+# Long physics runs (a minute or less each): labelled so a sanitizer build may leave them out, and built only
+# with EDDY_BUILD_PHYSICS_TESTS.
+if(EDDY_BUILD_PHYSICS_TESTS)
 add_executable(stability_tests stability_test.cpp bodies/bodies_physics_test.cpp liquid/liquid_physics_test.cpp)
 target_link_libraries(stability_tests PRIVATE eddy_sim GTest::gtest_main)
 eddy_module_root(stability_tests tests PRIVATE)
@@ -20,3 +22,4 @@ gtest_discover_tests(stability_tests DISCOVERY_TIMEOUT 30 TEST_FILTER "-Scenes/S
                      PROPERTIES LABELS physics TIMEOUT 300)
 gtest_discover_tests(stability_tests DISCOVERY_TIMEOUT 30 TEST_FILTER "Scenes/ShippedScene.*"
                      PROPERTIES LABELS physics TIMEOUT 300 PROCESSORS 2)
+endif()

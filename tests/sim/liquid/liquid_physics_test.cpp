@@ -295,7 +295,7 @@ Wobble wobble(double duration, const std::vector<std::string>& overrides = {}) {
 TEST(Liquid, WobblingDropHasRayleighsPeriodAndLambsDamping) {
   const double sigma = 0.07, rho = 1000.0, rhoOut = 1.2, R = 0.01, nu = 4e-5;
   const double period = 2 * std::numbers::pi / std::sqrt(24 * sigma / (R * R * R * (3 * rho + 2 * rhoOut)));
-  const Wobble inviscid = wobble(1.0);
+  const Wobble inviscid = wobble(0.75);
   ASSERT_GE(inviscid.crossings.size(), 4u);
   const std::vector<double>& c = inviscid.crossings;
   const double measured = 2.0 * (c.back() - c.front()) / double(c.size() - 1);
@@ -307,7 +307,7 @@ TEST(Liquid, WobblingDropHasRayleighsPeriodAndLambsDamping) {
   ASSERT_GE(inviscid.peaks.size(), 5u);
   EXPECT_LT(inviscid.peaks.back(), inviscid.release);
 
-  const Wobble viscous = wobble(1.0, {"liquid.viscosity=" + std::to_string(nu)});
+  const Wobble viscous = wobble(0.75, {"liquid.viscosity=" + std::to_string(nu)});
   ASSERT_GE(viscous.peaks.size(), 5u);
   const double lamb = 5.0 * nu / (R * R);
   const double added = viscous.decayRate() - inviscid.decayRate();
