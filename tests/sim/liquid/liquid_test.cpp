@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -111,6 +112,18 @@ TEST(Liquid, SpinningDropKeepsItsAngularMomentumWithTheAffineTransfer) {
 
 void resumeBitwise(const std::string& transfer);
 
+// `a` runs `steps` steps of the scene and writes its state; `b` loads the scene and reads that state.
+void restoredTwin(const SceneFile& scene, std::span<const std::string> overrides, int steps, World& a,
+                  World& b) {
+  a.load(scene, 1, overrides);
+  for (int n = 0; n < steps; ++n) a.step();
+  ArchiveWriter out;
+  a.writeState(out);
+  b.load(scene, 1, overrides);
+  ArchiveReader in(out.bytes(), "state.ckpt");
+  b.readState(in);
+}
+
 // With either transfer (APIC's velocity gradients are state, written in the checkpoint's liquid section).
 TEST(Liquid, CheckpointResumesBitwise) {
   for (const char* transfer : {"liquid.transfer=flip", "liquid.transfer=apic"}) {
@@ -123,15 +136,8 @@ void resumeBitwise(const std::string& transfer) {
   const SceneFile scene =
       parse(boxScene("[0.3, 0.2, 0.1]", "[0.1, 0.15, 0.1]", 0.02, R"(, "time.dt": 0.005)"));
   const std::string overrides[] = {transfer};
-  World a;
-  a.load(scene, 1, overrides);
-  for (int n = 0; n < 10; ++n) a.step();
-  ArchiveWriter out;
-  a.writeState(out);
-  World b;
-  b.load(scene, 1, overrides);
-  ArchiveReader in(out.bytes(), "state.ckpt");
-  b.readState(in);
+  World a, b;
+  restoredTwin(scene, overrides, 10, a, b);
   for (int n = 0; n < 10; ++n) {
     a.step();
     b.step();
@@ -155,15 +161,8 @@ TEST(Liquid, CheckpointWithAFloatingBallResumesBitwise) {
     "bodies": [{"type": "sphere", "name": "ball", "position": [0.2, 0.2, 0.1], "radius": 0.05,
                 "motion": "dynamic", "density": 500}],
     "emitters": [{"type": "liquid_box", "min": [0, 0, 0], "max": [0.4, 0.12, 0.2]}]})");
-  World a;
-  a.load(scene);
-  for (int n = 0; n < 10; ++n) a.step();
-  ArchiveWriter out;
-  a.writeState(out);
-  World b;
-  b.load(scene);
-  ArchiveReader in(out.bytes(), "state.ckpt");
-  b.readState(in);
+  World a, b;
+  restoredTwin(scene, {}, 10, a, b);
   for (int n = 0; n < 10; ++n) {
     a.step();
     b.step();
